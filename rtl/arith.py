@@ -1,0 +1,52 @@
+"""HDL counterparts of ``rtl/fixed.py``: rounding shifts and saturation as
+Amaranth expressions, bit-exact with the numpy functions of the same name."""
+
+from amaranth.hdl import Mux, Signal, Value, signed
+
+from .fixed import ROUNDING_MODES
+
+__all__ = ["round_shift", "saturate", "sat_limits"]
+
+
+def round_shift(x, s, mode):
+    """``x / 2**s`` rounded in ``mode`` (see :func:`rtl.fixed.round_shift`).
+
+    ``x`` is a signed value; the result is signed with ``len(x) - s + 1``
+    bits, enough for the rounding carry.
+    """
+    if mode not in ROUNDING_MODES:
+        raise ValueError(f"rounding mode {mode!r} is not one of {ROUNDING_MODES}")
+    x = Value.cast(x)
+    if s <= 0:
+        return x << (-s)
+    wide = x.as_signed() if not x.shape().signed else x
+    if mode == "trunc":
+        return wide >> s
+    half = 1 << (s - 1)
+    q = (wide + half) >> s
+    if mode == "half_up":
+        return q
+    tie = x[:s] == half
+    return q - (tie & q[0])
+
+
+def sat_limits(width):
+    return -(1 << (width - 1)), (1 << (width - 1)) - 1
+
+
+def saturate(m, x, width, name=None):
+    """Clamp signed ``x`` to ``width`` bits.
+
+    Returns
+    -------
+    (value, overflow) : (Signal signed(width), Signal 1-bit), combinational.
+    """
+    lo, hi = sat_limits(width)
+    out = Signal(signed(width), name=(name + "_sat") if name else None)
+    over = Signal(name=(name + "_ovf") if name else None)
+    m.d.comb += [
+        over.eq((x > hi) | (x < lo)),
+        out.eq(Mux(x > hi, hi, Mux(x < lo, lo, x))),
+    ]
+    return out, over
+

@@ -1,0 +1,239 @@
+"""The one frozen set of word widths, scalings and rounding modes.
+
+Every bit-exact model in ``rtl/`` and ``sim/`` and every Amaranth component
+takes its widths from a :class:`FixedParams`. ``docs/fixed_point.md`` lists
+the fields with their meaning; the defaults follow the paper (32-bit FFT data,
+64-bit coefficients with a sign bit and 63 fractional bits, eta = 1/8).
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+from .fixed import ROUNDING_MODES
+
+__all__ = ["FixedParams", "is_pow2", "ilog2"]
+
+
+def is_pow2(n):
+    return isinstance(n, int) and not isinstance(n, bool) and n > 0 and (n & (n - 1)) == 0
+
+
+def ilog2(n):
+    if not is_pow2(n):
+        raise ValueError(f"{n!r} is not a power of two")
+    return n.bit_length() - 1
+
+
+@dataclass(frozen=True)
+class FixedParams:
+    """Word widths and rounding of the PL datapath.
+
+    Parameters
+    ----------
+    win_w, win_h : int
+        Tracking window, powers of two from 8 to 1024 (the FFT sizes).
+        The big window (used by the update) is ``2*win_w x 2*win_h``.
+    grey_weights : tuple of 3 int
+        Default integer weights (R, G, B) of the grey conversion, in 1/256.
+        The RTL holds them in a register; this is the reset value.
+    log_frac : int
+        Fractional bits of the log LUT output ``round(ln(1+g) * 2**log_frac)``.
+    hann_bits : int
+        The Hanning ROM holds ``round(w * 2**hann_bits)``, unsigned.
+    inv_frac : int
+        Fractional bits of the normalisation reciprocal.
+    pre_rounding : str
+        Rounding of the preprocessed sample.
+    fft_width : int
+        Real and imaginary width of the FFT data path (and of the window
+        samples). Inputs use ``fft_width - 8`` fractional bits.
+    twiddle_width : int
+        Signed twiddle width; twiddles use ``twiddle_width - 2`` fractional bits
+        so that +1 is exact.
+    fft_rounding : str
+        Rounding of every FFT stage (butterfly scaling and twiddle products).
+    fft_row_scaling, fft_col_scaling : tuple of int or None
+        Per butterfly stage right shift (0 or 1) of the row and column
+        transforms; ``None`` means 1 at every stage (1/N overall). The inverse
+        uses the same schedule.
+    coef_width, coef_frac : int
+        A and B: signed, ``coef_frac`` fractional bits (paper: 64, 63).
+    h_width, h_frac : int
+        The stored filter ``Hc = A / (B + reg)``: signed, saturated symmetric.
+    gauss_sigma : float
+        Sigma of the desired response, in pixels.
+    gauss_frac : int
+        Fractional bits of the stored Gaussian spectrum ``G / 2**gauss_shift``.
+    reg : float
+        Regularisation added to B before the division, in units of B.
+    eta_shift : int
+        Learning rate ``eta = 2**-eta_shift`` (paper: 1/8).
+    cmul_rounding : str
+        Rounding of the correlation product F * Hc.
+    psr_exclude : int
+        Side of the square (odd) around the peak excluded from the sidelobe.
+    psr_frac : int
+        Fractional bits of the PSR output (unsigned, ``psr_width`` bits).
+    psr_width : int
+    """
+
+    win_w: int = 64
+    win_h: int = 64
+    grey_weights: tuple = (77, 150, 29)
+    log_frac: int = 14
+    hann_bits: int = 18
+    inv_frac: int = 36
+    pre_rounding: str = "half_up"
+    fft_width: int = 32
+    twiddle_width: int = 18
+    fft_rounding: str = "half_up"
+    fft_row_scaling: tuple = None
+    fft_col_scaling: tuple = None
+    coef_width: int = 64
+    coef_frac: int = 63
+    h_width: int = 64
+    h_frac: int = 32
+    gauss_sigma: float = 2.0
+    gauss_frac: int = 30
+    reg: float = 2.0 ** -26
+    eta_shift: int = 3
+    cmul_rounding: str = "half_up"
+    psr_exclude: int = 11
+    psr_frac: int = 16
+    psr_width: int = 32
+
+    def __post_init__(self):
+        for name in ("win_w", "win_h"):
+            v = getattr(self, name)
+            if not is_pow2(v) or not 8 <= v <= 1024:
+                raise ValueError(f"{name}={v!r} must be a power of two from 8 to 1024")
+        w = self.grey_weights
+        if (not isinstance(w, tuple) or len(w) != 3
+                or not all(isinstance(x, int) and 0 <= x <= 255 for x in w)):
+            raise ValueError(f"grey_weights={w!r} must be a tuple of three ints in 0..255")
+        ints = dict(log_frac=(4, 14), hann_bits=(8, 18), inv_frac=(8, 40),
+                    fft_width=(12, 32), twiddle_width=(8, 30), coef_width=(32, 64),
+                    coef_frac=(16, 63), h_width=(32, 64), h_frac=(8, 62),
+                    gauss_frac=(8, 40), eta_shift=(1, 8), psr_frac=(0, 24),
+                    psr_width=(8, 48), psr_exclude=(1, 63))
+        for name, (lo, hi) in ints.items():
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or not lo <= v <= hi:
+                raise ValueError(f"{name}={v!r} must be an int in {lo}..{hi}")
+        if self.coef_frac >= self.coef_width:
+            raise ValueError(f"coef_frac={self.coef_frac} must be below coef_width={self.coef_width}")
+        if self.h_frac >= self.h_width:
+            raise ValueError(f"h_frac={self.h_frac} must be below h_width={self.h_width}")
+        if self.psr_exclude % 2 != 1 or self.psr_exclude >= min(self.win_w, self.win_h):
+            raise ValueError(f"psr_exclude={self.psr_exclude} must be odd and smaller than the window")
+        for name in ("pre_rounding", "fft_rounding", "cmul_rounding"):
+            v = getattr(self, name)
+            if v not in ROUNDING_MODES:
+                raise ValueError(f"{name}={v!r} is not one of {ROUNDING_MODES}")
+        for name, n in (("fft_row_scaling", self.win_w), ("fft_col_scaling", self.win_h)):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            if (not isinstance(v, tuple) or len(v) != ilog2(n)
+                    or not all(s in (0, 1) for s in v)):
+                raise ValueError(f"{name}={v!r} must be None or a tuple of {ilog2(n)} shifts of 0 or 1")
+        if not (isinstance(self.gauss_sigma, (int, float)) and 0.25 <= self.gauss_sigma <= min(self.win_w, self.win_h) / 4):
+            raise ValueError(f"gauss_sigma={self.gauss_sigma!r} must be in 0.25..window/4")
+        if not (isinstance(self.reg, (int, float)) and 0.0 <= self.reg < 1.0):
+            raise ValueError(f"reg={self.reg!r} must be in [0, 1)")
+        # The coefficient update converts products exactly into Q.coef_frac.
+        if self.gauss_frac + self.fft_frac > self.coef_frac or 2 * self.fft_frac > self.coef_frac:
+            raise ValueError("gauss_frac + fft_frac and 2*fft_frac must not exceed coef_frac")
+        if self.gauss_frac + self.fft_frac + self.eta_shift > self.coef_frac + 64:
+            raise ValueError("inconsistent gauss_frac")
+
+    @classmethod
+    def from_dict(cls, d):
+        """Build from a mapping, rejecting unknown keys by name."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(known)}")
+        return cls(**d)
+
+    def replace(self, **kw):
+        """Return a copy with some fields changed (unknown names rejected)."""
+        known = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(kw) - known)
+        if unknown:
+            raise ValueError(f"unknown parameter(s) {unknown}; known: {sorted(known)}")
+        return dataclasses.replace(self, **kw)
+
+    # Derived quantities (no freedom: functions of the fields above).
+
+    @property
+    def n_pixels(self):
+        return self.win_w * self.win_h
+
+    @property
+    def big_w(self):
+        return 2 * self.win_w
+
+    @property
+    def big_h(self):
+        return 2 * self.win_h
+
+    @property
+    def patch_w(self):
+        """Width of the patch handed to the PS (96 for a 64 window)."""
+        return 3 * self.win_w // 2
+
+    @property
+    def patch_h(self):
+        return 3 * self.win_h // 2
+
+    @property
+    def half_w(self):
+        """Columns of the Hermitian half plane (u = 0 .. win_w/2)."""
+        return self.win_w // 2 + 1
+
+    @property
+    def n_coef(self):
+        """Entries of A, B and Hc: the half plane ``win_h x (win_w/2 + 1)``."""
+        return self.win_h * self.half_w
+
+    @property
+    def fft_frac(self):
+        """Fractional bits of FFT input samples (Q7.(width-8))."""
+        return self.fft_width - 8
+
+    @property
+    def twiddle_frac(self):
+        return self.twiddle_width - 2
+
+    @property
+    def row_scaling(self):
+        return self.fft_row_scaling or (1,) * ilog2(self.win_w)
+
+    @property
+    def col_scaling(self):
+        return self.fft_col_scaling or (1,) * ilog2(self.win_h)
+
+    @property
+    def gauss_shift(self):
+        """G is stored as ``G / 2**gauss_shift`` so that it is below one.
+
+        ``max G = G[0, 0] = sum(g)``, about ``2*pi*sigma**2``.
+        """
+        from .gauss import gauss_dc
+        return max(0, math.floor(math.log2(gauss_dc(self))) + 1)
+
+    @property
+    def cmul_shift(self):
+        """Right shift of F * Hc back to the FFT format; multiplies by
+        ``2**gauss_shift`` so that the response peak is about one."""
+        return self.h_frac - self.gauss_shift
+
+    @property
+    def reg_q(self):
+        return int(round(self.reg * (1 << self.coef_frac)))
+
+    @property
+    def log_width(self):
+        return int(math.ceil(math.log2(math.log(256.0) * (1 << self.log_frac) + 1)))

@@ -1,0 +1,79 @@
+"""Bit-exact model of the peak search, the displacement and the PSR.
+
+Peak: the largest response value; ties go to the first in raster order
+(smallest row, then smallest column), as ``numpy.argmax`` of the flattened
+map. The response is circular, so a peak at column ``px`` means a horizontal
+displacement of ``px`` if ``px < W/2`` and ``px - W`` otherwise (rows alike).
+
+PSR (peak-to-sidelobe ratio): the sidelobe is every value outside the
+``e x e`` square (``e = psr_exclude``) centred on the peak, with circular
+wrap. With ``n`` sidelobe values, ``T1`` their sum and ``T2`` the sum of their
+squares (exact integers)::
+
+    num = n * peak - T1          # n * (peak - mean)
+    D   = n * T2 - T1 * T1       # n**2 * variance
+    PSR = (num << psr_frac) // isqrt(D)
+
+clamped to ``[0, 2**psr_width - 1]``; ``num <= 0`` gives 0 and ``D = 0`` with
+``num > 0`` gives the maximum.
+"""
+
+import math
+
+import numpy as np
+
+__all__ = ["peak_model", "displacement", "psr_model", "exclusion_index"]
+
+
+def peak_model(r):
+    """``(py, px, peak)`` of a response map (int64 array)."""
+    k = int(np.argmax(r))
+    py, px = divmod(k, r.shape[1])
+    return py, px, int(r[py, px])
+
+
+def displacement(px, py, params):
+    """Wrapped displacement ``(dx, dy)`` of a peak index."""
+    dx = px if px < params.win_w // 2 else px - params.win_w
+    dy = py if py < params.win_h // 2 else py - params.win_h
+    return dx, dy
+
+
+def exclusion_index(py, px, params):
+    """Row and column indices of the excluded square (wrapped)."""
+    h = params.psr_exclude // 2
+    rows = (py + np.arange(-h, h + 1)) % params.win_h
+    cols = (px + np.arange(-h, h + 1)) % params.win_w
+    return rows, cols
+
+
+def psr_model(r, py, px, params):
+    """PSR of response ``r`` around its peak, in Q.psr_frac (Python int).
+
+    Returns
+    -------
+    psr : int
+    parts : dict
+        ``n``, ``T1``, ``T2``, ``num``, ``D`` for inspection.
+    """
+    peak = int(r[py, px])
+    rows, cols = exclusion_index(py, px, params)
+    ro = r.astype(object)
+    S1 = int(r.sum())
+    S2 = int((ro * ro).sum())
+    ex = r[np.ix_(rows, cols)].astype(object)
+    E1 = int(ex.sum())
+    E2 = int((ex * ex).sum())
+    n = r.size - params.psr_exclude ** 2
+    T1 = S1 - E1
+    T2 = S2 - E2
+    num = n * peak - T1
+    D = n * T2 - T1 * T1
+    top = (1 << params.psr_width) - 1
+    if num <= 0:
+        psr = 0
+    elif D == 0:
+        psr = top
+    else:
+        psr = min((num << params.psr_frac) // math.isqrt(D), top)
+    return psr, dict(n=n, T1=T1, T2=T2, num=num, D=D, peak=peak)

@@ -1,0 +1,133 @@
+"""Error of the bit-exact model against float64, stage by stage.
+
+Both pipelines see the same integer grey windows at the same positions, so
+the figures measure the fixed-point arithmetic alone (not the grey weights).
+The float side follows ``sw_ps/float_ref.py`` (the float reference tracker's
+arithmetic); the fixed side is the bit-exact model's functions.
+
+``python -m sim.accuracy`` prints the table that ``docs/fixed_point.md``
+quotes.
+"""
+
+import argparse
+import json
+import math
+
+import numpy as np
+
+from rtl.cmul_model import cmul_model
+from rtl.fft.model import fft2d
+from rtl.gauss import gauss_spectrum
+from rtl.params import FixedParams
+from rtl.peak_model import peak_model, psr_model
+from rtl.preproc_model import preprocess
+from rtl.update_model import divide_model, update_model
+from sw_ps.float_ref import fft_scaled, filter_from_ab, preprocess_float, psr_float, response_float
+from sw_ps.init import dequantise, init_filter, quantise_ab
+from .model import FixedTracker
+
+__all__ = ["measure"]
+
+
+def _deq(a, frac):
+    return dequantise(a, frac)
+
+
+def measure(scene, frames=20, params=None):
+    """Run both arithmetics along the bit-exact model's trajectory.
+
+    Returns
+    -------
+    dict of error figures (floats), each the worst over the frames unless
+    named ``mean``.
+    """
+    p = params or FixedParams()
+    trk = FixedTracker(p)
+    f0 = scene.frame(0)
+    trk.init(f0, scene.box(0))
+    # Same float A, B as the PS produced; quantised copy is the tracker's.
+    patch = trk.patch(f0, *trk.pos)
+    a_f, b_f = init_filter(patch, p, trk.init_config)
+    hw = p.half_w
+    g_s = gauss_spectrum(p)
+    eta = 2.0 ** -p.eta_shift
+    out = dict(pre_max_abs=0.0, fft_max_abs=0.0, h_rel_median=[], h_rel_p99=[],
+               h_sae=[], resp_sae=[], resp_max_abs=0.0, psr_rel=0.0, a_rel_max=0.0,
+               b_rel_max=0.0, peak_index_mismatches=0)
+
+    def h_err(hr, hi, a, b):
+        hf = filter_from_ab(a, b, p)[:, :hw]
+        hq = _deq(hr, p.h_frac) + 1j * _deq(hi, p.h_frac)
+        rel = np.abs(hq - hf) / np.maximum(np.abs(hf), 1e-300)
+        big = np.abs(hf) > 1e-6 * np.abs(hf).max()
+        out["h_rel_median"].append(float(np.median(rel[big])))
+        out["h_rel_p99"].append(float(np.percentile(rel[big], 99)))
+        out["h_sae"].append(float(np.sum(np.abs(hq - hf)) / np.sum(np.abs(hf))))
+
+    h_err(trk.h_re, trk.h_im, a_f, b_f)
+    for k in range(1, min(frames, len(scene))):
+        frame = scene.frame(k)
+        cx, cy = trk.pos
+        win = trk._window(frame, cx, cy)
+        x_q, _ = preprocess(win, p)
+        x_f = preprocess_float(win.astype(np.float64), p)
+        out["pre_max_abs"] = max(out["pre_max_abs"],
+                                 float(np.abs(x_q / 2.0 ** p.fft_frac - x_f).max()))
+        fr, fi, _ = fft2d(x_q, np.zeros_like(x_q), p)
+        F_f = fft_scaled(x_f, p)
+        out["fft_max_abs"] = max(out["fft_max_abs"],
+                                 float(np.abs((fr + 1j * fi) / 2.0 ** p.fft_frac - F_f).max()))
+        pr, pi, _ = cmul_model(fr, fi, trk.h_re, trk.h_im, p)
+        rr, _, _ = fft2d(pr, pi, p, inverse=True)
+        r_f = response_float(F_f, filter_from_ab(a_f, b_f, p), p)
+        r_q = rr / 2.0 ** p.fft_frac
+        out["resp_sae"].append(float(np.abs(r_q - r_f).sum()))
+        out["resp_max_abs"] = max(out["resp_max_abs"], float(np.abs(r_q - r_f).max()))
+        py, px, peak = peak_model(rr)
+        psr_q, _ = psr_model(rr, py, px, p)
+        fy, fx, _, psr_fl = psr_float(r_f, p)
+        out["peak_index_mismatches"] += int((fy, fx) != (py, px))
+        if psr_fl > 0:
+            out["psr_rel"] = max(out["psr_rel"], abs(psr_q / 2.0 ** p.psr_frac - psr_fl) / psr_fl)
+        # advance the fixed tracker (its own decision), then update float A, B
+        res = trk.step(frame)
+        win2 = trk._window(frame, res.cx, res.cy)
+        F2 = fft_scaled(preprocess_float(win2.astype(np.float64), p), p)
+        a_f = (1 - eta) * a_f + eta * g_s * np.conj(F2)
+        b_f = (1 - eta) * b_f + eta * np.abs(F2) ** 2
+        a_q = _deq(trk.a_re, p.coef_frac) + 1j * _deq(trk.a_im, p.coef_frac)
+        b_q = _deq(trk.b, p.coef_frac)
+        out["a_rel_max"] = max(out["a_rel_max"], float(np.abs(a_q - a_f[:, :hw]).max()
+                                                       / np.abs(a_f).max()))
+        out["b_rel_max"] = max(out["b_rel_max"], float(np.abs(b_q - b_f[:, :hw]).max()
+                                                       / np.abs(b_f).max()))
+        h_err(trk.h_re, trk.h_im, a_f, b_f)
+    res = dict(out)
+    for key in ("h_rel_median", "h_rel_p99", "h_sae"):
+        res[key] = max(out[key])
+    res["resp_sae_mean"] = float(np.mean(out["resp_sae"]))
+    res["resp_sae"] = max(out["resp_sae"])
+    res["frames"] = min(frames, len(scene))
+    return res
+
+
+def main(argv=None):
+    from .scenes import DEFAULT_SEQUENCE, get_scene
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sequence", default=DEFAULT_SEQUENCE)
+    ap.add_argument("--frames", type=int, default=20)
+    ap.add_argument("--width", type=int, default=3840)
+    ap.add_argument("--height", type=int, default=2160)
+    ap.add_argument("--twiddle-width", type=int, default=None)
+    a = ap.parse_args(argv)
+    p = FixedParams()
+    if a.twiddle_width:
+        p = p.replace(twiddle_width=a.twiddle_width)
+    scene = get_scene(a.sequence, width=a.width, height=a.height, frames=a.frames)
+    r = measure(scene, a.frames, p)
+    print(json.dumps(r, indent=2))
+    return r
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,94 @@
+"""float64 building blocks of MOSSE shared by the PS initialisation and the
+float reference tracker.
+
+The scaling conventions are the fixed-point ones, so that every float
+quantity is directly comparable with its fixed-point counterpart:
+
+* ``F = fft2(x) / (W*H)`` (the FFT core scales by 1/2 per stage);
+* ``G = fft2(g) / 2**gauss_shift`` with ``g`` peaked at the window origin;
+* ``A = G * conj(F)``, ``B = F * conj(F)``, ``Hc = A / (B + reg)`` (the
+  paper's ``H*``);
+* response ``r = real(ifft2(F * Hc)) * 2**gauss_shift`` (peak about one).
+"""
+
+import numpy as np
+
+from rtl.gauss import gauss_response, gauss_spectrum
+
+__all__ = ["luma", "preprocess_float", "hann_float", "fft_scaled", "filter_from_ab",
+           "response_float", "psr_float", "gauss_canvas", "gauss_spectrum",
+           "gauss_response"]
+
+#: Rec. 601 luma weights, the float grey of the reference.
+LUMA = (0.299, 0.587, 0.114)
+
+
+def luma(rgb):
+    """float64 grey of an RGB image (channel order R, G, B)."""
+    c = np.asarray(rgb, dtype=np.float64)
+    return c[..., 0] * LUMA[0] + c[..., 1] * LUMA[1] + c[..., 2] * LUMA[2]
+
+
+def hann_float(params):
+    return np.outer(np.hanning(params.win_h), np.hanning(params.win_w))
+
+
+def preprocess_float(grey, params):
+    """log(x+1), zero mean and unit variance, then the 2-D Hanning window.
+
+    A window whose log-domain standard deviation is below one step of the
+    fixed-point log LUT is flat and gives zeros (no division by ~0).
+    """
+    g = np.asarray(grey, dtype=np.float64)
+    if g.shape != (params.win_h, params.win_w):
+        raise ValueError(f"window shape {g.shape} is not ({params.win_h}, {params.win_w})")
+    lg = np.log1p(g)
+    s = lg.std()
+    if s < 2.0 ** -params.log_frac:
+        return np.zeros_like(lg)
+    return (lg - lg.mean()) / s * hann_float(params)
+
+
+def fft_scaled(x, params):
+    return np.fft.fft2(x) / float(params.n_pixels)
+
+
+def filter_from_ab(a, b, params):
+    """``Hc = A / (B + reg)``; zero where the denominator is not positive."""
+    d = b + params.reg
+    out = np.zeros_like(a, dtype=np.complex128)
+    ok = d > 0
+    out[ok] = a[ok] / d[ok]
+    return out
+
+
+def response_float(f, hc, params):
+    return np.real(np.fft.ifft2(f * hc)) * float(1 << params.gauss_shift)
+
+
+def psr_float(r, params):
+    """``(py, px, peak, psr)`` with the fixed-point model's definitions."""
+    k = int(np.argmax(r))
+    py, px = divmod(k, r.shape[1])
+    h = params.psr_exclude // 2
+    mask = np.ones(r.shape, dtype=bool)
+    rows = (py + np.arange(-h, h + 1)) % r.shape[0]
+    cols = (px + np.arange(-h, h + 1)) % r.shape[1]
+    mask[np.ix_(rows, cols)] = False
+    side = r[mask]
+    sd = side.std()
+    psr = 0.0 if sd == 0 else max(0.0, (r[py, px] - side.mean()) / sd)
+    return py, px, float(r[py, px]), float(psr)
+
+
+def gauss_canvas(params, ph, pw):
+    """``g`` peaked at the centre ``(pw//2, ph//2)`` of a ``ph x pw`` canvas.
+
+    Cropping the window out of the middle of the canvas and rolling it by
+    ``(-H/2, -W/2)`` gives :func:`rtl.gauss.gauss_response`; warping the canvas
+    first gives the perturbed ``g_i`` of the initialisation.
+    """
+    s = float(params.gauss_sigma)
+    yy = np.arange(ph) - ph // 2
+    xx = np.arange(pw) - pw // 2
+    return np.exp(-(yy[:, None] ** 2 + xx[None, :] ** 2) / (2 * s * s))

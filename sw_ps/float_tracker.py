@@ -1,0 +1,112 @@
+"""float64 MOSSE reference tracker (Bolme et al.; seed paper section III).
+
+Same structure and conventions as the bit-exact model (``sim/model.py``) but
+in float64 throughout: Rec. 601 grey, log, zero mean and unit variance, 2-D
+Hanning window; initialisation per eq. 4 (``sw_ps/init.py``); tracking by the
+correlation peak of a search window at the previous position, with the peak
+index wrapped to a signed displacement; update per eqs. 5-7 with the window
+re-cut at the new position. The window is cut with edge replication, so a box
+at or beyond the frame border never fails.
+"""
+
+import numpy as np
+
+from rtl.params import FixedParams
+from rtl.stream.window_model import clamp_position, extract_window
+from sim.frames import box_at, box_centre, check_box, check_frame
+from .float_ref import (fft_scaled, filter_from_ab, gauss_spectrum, luma, preprocess_float,
+                        psr_float, response_float)
+from .init import InitConfig, init_filter
+
+__all__ = ["FloatTracker", "FloatStep"]
+
+
+class FloatStep:
+    __slots__ = ("cx", "cy", "dx", "dy", "peak", "psr", "updated", "response")
+
+    def __init__(self, **kw):
+        for k, v in kw.items():
+            setattr(self, k, v)
+
+
+class FloatTracker:
+    """The float64 reference.
+
+    Parameters
+    ----------
+    params : FixedParams
+        Only the structural fields are used (window, sigma, reg, eta).
+    psr_threshold : float
+        Update gate (0 disables it).
+    init_config : InitConfig
+    """
+
+    name = "mosse4k-float"
+
+    def __init__(self, params=None, *, psr_threshold=0.0, init_config=None, track=True,
+                 update=True):
+        self.params = params or FixedParams()
+        if not isinstance(self.params, FixedParams):
+            raise TypeError(f"params must be FixedParams, got {type(self.params).__name__}")
+        if not isinstance(psr_threshold, (int, float)) or psr_threshold < 0:
+            raise ValueError(f"psr_threshold={psr_threshold!r} must be a number >= 0")
+        self.psr_threshold = float(psr_threshold)
+        self.init_config = init_config or InitConfig()
+        self.track = bool(track)
+        self.do_update = bool(update)
+        self.eta = 2.0 ** -self.params.eta_shift
+        self._g = gauss_spectrum(self.params)
+        self.pos = None
+        self.last = None
+
+    def _grey_window(self, frame, cx, cy, w, h):
+        return luma(extract_window(frame, cx, cy, w, h))
+
+    def init(self, frame, box):
+        check_frame(frame)
+        check_box(box, frame.shape)
+        p = self.params
+        fh, fw = frame.shape[:2]
+        cx, cy = clamp_position(*box_centre(box), fw, fh)
+        self.pos = (cx, cy)
+        self.size = (float(box[2]), float(box[3]))
+        # The PS receives integer grey pixels; the float reference keeps
+        # float grey, rounded to the 0..255 grid the patch would carry.
+        patch = np.clip(np.floor(self._grey_window(frame, cx, cy, p.patch_w, p.patch_h) + 0.5),
+                        0, 255).astype(np.uint8)
+        self.a, self.b = init_filter(patch, p, self.init_config)
+        self.hc = filter_from_ab(self.a, self.b, p)
+        return self
+
+    def _spectrum(self, frame, cx, cy):
+        p = self.params
+        return fft_scaled(preprocess_float(self._grey_window(frame, cx, cy, p.win_w, p.win_h), p), p)
+
+    def step(self, frame):
+        if self.pos is None:
+            raise RuntimeError("init() must be called before step()")
+        check_frame(frame)
+        p = self.params
+        fh, fw = frame.shape[:2]
+        cx, cy = self.pos
+        r = response_float(self._spectrum(frame, cx, cy), self.hc, p)
+        py, px, peak, psr = psr_float(r, p)
+        dx = px if px < p.win_w // 2 else px - p.win_w
+        dy = py if py < p.win_h // 2 else py - p.win_h
+        if self.track:
+            cx, cy = clamp_position(cx + dx, cy + dy, fw, fh)
+        updated = False
+        if self.do_update and (self.psr_threshold == 0 or psr >= self.psr_threshold):
+            f = self._spectrum(frame, cx, cy)
+            self.a = (1 - self.eta) * self.a + self.eta * self._g * np.conj(f)
+            self.b = (1 - self.eta) * self.b + self.eta * np.real(f * np.conj(f))
+            self.hc = filter_from_ab(self.a, self.b, p)
+            updated = True
+        self.pos = (cx, cy)
+        self.last = FloatStep(cx=cx, cy=cy, dx=dx, dy=dy, peak=peak, psr=psr, updated=updated,
+                              response=r)
+        return self.last
+
+    def update(self, frame):
+        res = self.step(frame)
+        return True, box_at(res.cx, res.cy, self.size)

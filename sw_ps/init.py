@@ -1,0 +1,151 @@
+"""PS-side filter initialisation (eq. 4 of the paper) and fixed-point conversion.
+
+Input: the ``patch_h x patch_w`` grey patch (96x96 for a 64x64 window) that
+the PL captured around the initial position. For ``i = 0 .. n-1``:
+
+* ``i = 0`` is the patch itself; every other sample is a random affine warp
+  (rotation, scale and translation drawn from a seeded generator) about the
+  patch centre, by ``cv2.warpAffine`` on float64 data (never uint8: the crop
+  is 0..255 already, and rescaling it into uint8 wraps around);
+* the desired response gets the same warp: a Gaussian on the patch canvas
+  centred on the target, warped, then cut and rolled to the window origin;
+* the centre window of both is cut, the image sample is preprocessed, and
+  ``A += G_i conj(F_i)``, ``B += F_i conj(F_i)`` (both from the preprocessed
+  sample).
+
+``A`` and ``B`` are the means over the samples. :func:`quantise_ab` converts
+their Hermitian half plane to the PL's format (signed, ``coef_frac``
+fractional bits, round to nearest, saturated).
+"""
+
+import math
+
+import cv2
+import numpy as np
+
+from rtl.params import FixedParams
+from .float_ref import fft_scaled, gauss_canvas, preprocess_float
+
+__all__ = ["InitConfig", "init_filter", "quantise", "quantise_ab", "dequantise"]
+
+
+class InitConfig:
+    """Perturbations of the initialisation.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of training samples including the unperturbed one.
+    max_rotation_deg : float
+    max_scale : float
+        Scale drawn from ``[1 - max_scale, 1 + max_scale]``.
+    max_translation : float
+        Pixels, each axis.
+    seed : int
+    """
+
+    def __init__(self, n_samples=32, max_rotation_deg=8.0, max_scale=0.06,
+                 max_translation=1.5, seed=0):
+        if not isinstance(n_samples, int) or n_samples < 1:
+            raise ValueError(f"n_samples={n_samples!r} must be a positive int")
+        for name, v, hi in (("max_rotation_deg", max_rotation_deg, 45.0),
+                            ("max_scale", max_scale, 0.5),
+                            ("max_translation", max_translation, 16.0)):
+            if not isinstance(v, (int, float)) or not 0 <= v <= hi:
+                raise ValueError(f"{name}={v!r} must be in 0..{hi}")
+        if not isinstance(seed, int):
+            raise TypeError(f"seed={seed!r} must be an int")
+        self.n_samples = n_samples
+        self.max_rotation_deg = float(max_rotation_deg)
+        self.max_scale = float(max_scale)
+        self.max_translation = float(max_translation)
+        self.seed = seed
+
+    def warps(self, centre):
+        """The 2x3 affine matrices (the first is the identity)."""
+        rng = np.random.default_rng(self.seed)
+        out = [np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])]
+        for _ in range(self.n_samples - 1):
+            ang = rng.uniform(-self.max_rotation_deg, self.max_rotation_deg)
+            sc = rng.uniform(1 - self.max_scale, 1 + self.max_scale)
+            tx, ty = rng.uniform(-self.max_translation, self.max_translation, 2)
+            m = cv2.getRotationMatrix2D(centre, ang, sc)
+            m[0, 2] += tx
+            m[1, 2] += ty
+            out.append(m)
+        return out
+
+
+def _check_patch(patch, params):
+    if not isinstance(patch, np.ndarray) or patch.dtype != np.uint8:
+        raise TypeError(f"patch must be a uint8 numpy array, got {type(patch).__name__} "
+                        f"{getattr(patch, 'dtype', '')}")
+    if patch.shape != (params.patch_h, params.patch_w):
+        raise ValueError(f"patch shape {patch.shape} is not ({params.patch_h}, {params.patch_w})")
+
+
+def init_filter(patch, params=None, config=None):
+    """float64 ``A`` (complex) and ``B`` (real), full plane ``(win_h, win_w)``."""
+    params = params or FixedParams()
+    config = config or InitConfig()
+    _check_patch(patch, params)
+    ph, pw = params.patch_h, params.patch_w
+    W, H = params.win_w, params.win_h
+    oy, ox = (ph - H) // 2, (pw - W) // 2
+    src = patch.astype(np.float64)
+    canvas = gauss_canvas(params, ph, pw)
+    gshift = float(1 << params.gauss_shift)
+    a = np.zeros((H, W), dtype=np.complex128)
+    b = np.zeros((H, W), dtype=np.float64)
+    for m in config.warps((pw / 2.0, ph / 2.0)):
+        img = cv2.warpAffine(src, m, (pw, ph), flags=cv2.INTER_LINEAR,
+                             borderMode=cv2.BORDER_REFLECT)
+        gw = cv2.warpAffine(canvas, m, (pw, ph), flags=cv2.INTER_LINEAR,
+                            borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+        x = preprocess_float(img[oy:oy + H, ox:ox + W], params)
+        g = np.roll(gw[oy:oy + H, ox:ox + W], (-(H // 2), -(W // 2)), axis=(0, 1))
+        f = fft_scaled(x, params)
+        gg = np.fft.fft2(g) / gshift
+        a += gg * np.conj(f)
+        b += np.real(f * np.conj(f))
+    n = float(config.n_samples)
+    return a / n, b / n
+
+
+def quantise(x, frac, width):
+    """Round float64 values to signed fixed point (exact; saturated).
+
+    Scaling by ``2**frac`` is exact in float64, and so is rounding to the
+    nearest integer, so the result is the exactly rounded value.
+
+    Returns
+    -------
+    object array of Python ints, and whether any value saturated.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    if not np.all(np.isfinite(x)):
+        raise ValueError("cannot quantise non-finite values")
+    lo, hi = -(1 << (width - 1)), (1 << (width - 1)) - 1
+    out = np.empty(x.shape, dtype=object)
+    over = False
+    for idx, v in np.ndenumerate(np.rint(np.ldexp(x, frac))):
+        q = int(v)
+        if q > hi or q < lo:
+            over = True
+            q = min(max(q, lo), hi)
+        out[idx] = q
+    return out, over
+
+
+def dequantise(q, frac):
+    """float64 of fixed-point ints (for error measurement)."""
+    return np.array([math.ldexp(int(v), -frac) for v in np.asarray(q).flat]).reshape(np.shape(q))
+
+
+def quantise_ab(a, b, params):
+    """Half-plane ``(A_re, A_im, B)`` in the PL's fixed-point format."""
+    hw = params.half_w
+    ar, o1 = quantise(np.real(a[:, :hw]), params.coef_frac, params.coef_width)
+    ai, o2 = quantise(np.imag(a[:, :hw]), params.coef_frac, params.coef_width)
+    bq, o3 = quantise(b[:, :hw], params.coef_frac, params.coef_width)
+    return ar, ai, bq, o1 or o2 or o3

@@ -1,0 +1,185 @@
+"""R2^2SDF core in the Amaranth simulator, bit-exact against the model."""
+
+import numpy as np
+import pytest
+from amaranth.sim import Simulator
+
+from rtl.fft.model import bitrev
+from rtl.fft.r22sdf import R22SDF
+
+
+def items_for(re, im, inverse=False):
+    n = re.shape[1]
+    return [{"re": int(re[t, k]), "im": int(im[t, k]), "inverse": int(inverse),
+             "first": int(k == 0), "last": int(k == n - 1)}
+            for t in range(re.shape[0]) for k in range(n)]
+
+
+def simulate(dut, items, rng=None, idle=0.0, stall=0.0, extra=(), max_cycles=200000):
+    """Drive ``items`` with random idle cycles, accept outputs with random
+    back-pressure; returns output beats and cycle stamps of inputs/outputs."""
+    out, t_in, t_out = [], [], []
+    total = len(items)
+    cycle = [0]
+
+    async def clock(ctx):
+        while True:
+            await ctx.tick()
+            cycle[0] += 1
+
+    async def src(ctx):
+        for it in items:
+            while rng is not None and idle and rng.random() < idle:
+                ctx.set(dut.i.valid, 0)
+                await ctx.tick()
+            ctx.set(dut.i.valid, 1)
+            ctx.set(dut.i.payload, it)
+            await ctx.tick().until(dut.i.ready)
+            t_in.append(cycle[0] - 1)
+        ctx.set(dut.i.valid, 0)
+
+    async def snk(ctx):
+        while len(out) < total:
+            assert cycle[0] < max_cycles, f"only {len(out)} of {total} outputs after {max_cycles} clocks"
+            rdy = not (rng is not None and stall and rng.random() < stall)
+            ctx.set(dut.o.ready, int(rdy))
+            _, _, v, p = await ctx.tick().sample(dut.o.valid, dut.o.payload)
+            if v and rdy:
+                out.append((p.re, p.im, p.first, p.last, p.inverse))
+                t_out.append(cycle[0] - 1)
+        ctx.set(dut.o.ready, 0)
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_process(clock)
+    sim.add_testbench(src)
+    sim.add_testbench(snk)
+    for b in extra:
+        sim.add_testbench(b)
+    sim.run()
+    return out, t_in, t_out
+
+
+def check(dut, re, im, out, inverse=False):
+    n = dut.n
+    x, y, _ = dut.model(re, im, inverse=inverse)
+    got_r = np.array([o[0] for o in out]).reshape(re.shape)
+    got_i = np.array([o[1] for o in out]).reshape(re.shape)
+    np.testing.assert_array_equal(got_r, x)
+    np.testing.assert_array_equal(got_i, y)
+    firsts = [o[2] for o in out]
+    lasts = [o[3] for o in out]
+    assert firsts == [int(k % n == 0) for k in range(len(out))]
+    assert lasts == [int(k % n == n - 1) for k in range(len(out))]
+
+
+@pytest.mark.parametrize("n", [8, 16, 32, 64])
+@pytest.mark.parametrize("inverse", [False, True])
+def test_random_with_gaps_and_backpressure(n, inverse, rng):
+    dut = R22SDF(n, width=18, twiddle_width=14, rounding="half_up")
+    t = 3
+    re = rng.integers(-2**17, 2**17, (t, n))
+    im = rng.integers(-2**17, 2**17, (t, n))
+    out, _, _ = simulate(dut, items_for(re, im, inverse), rng, idle=0.3, stall=0.3)
+    check(dut, re, im, out, inverse)
+    assert all(o[4] == int(inverse) for o in out)
+
+
+@pytest.mark.parametrize("rounding", ["trunc", "convergent"])
+def test_rounding_modes_and_schedule(rounding, rng):
+    n = 16
+    dut = R22SDF(n, width=20, twiddle_width=12, rounding=rounding, scaling=(1, 0, 1, 0))
+    re = rng.integers(-2**16, 2**16, (3, n))
+    im = rng.integers(-2**16, 2**16, (3, n))
+    out, _, _ = simulate(dut, items_for(re, im), rng, idle=0.1, stall=0.1)
+    check(dut, re, im, out)
+
+
+def test_special_inputs_and_latency():
+    """Impulse, DC, full scale, alternating sign, maximum magnitude,
+    back to back with no gaps: output i leaves exactly latency clocks after
+    input i once the stream runs."""
+    n, w = 64, 32
+    dut = R22SDF(n, width=w, twiddle_width=18)
+    m = (1 << (w - 1)) - 1
+    rows = [
+        [m] + [0] * (n - 1),
+        [-m - 1] * n,
+        [m if k % 2 == 0 else -m - 1 for k in range(n)],
+        [(-1) ** (k // 3) * m for k in range(n)],
+    ]
+    re = np.array(rows, dtype=np.int64)
+    im = np.array([r[::-1] for r in rows], dtype=np.int64)
+    out, t_in, t_out = simulate(dut, items_for(re, im))
+    check(dut, re, im, out)
+    # back to back, no gaps: 1 sample per clock in, and the first output
+    # exactly `latency` clocks after the first input
+    assert t_in == list(range(t_in[0], t_in[0] + len(t_in)))
+    assert t_out[0] - t_in[0] == dut.latency
+    assert t_out[:n * 3] == list(range(t_out[0], t_out[0] + n * 3))
+    assert dut.latency == 63 + 6 + 2 * 3
+
+
+def test_overflow_sticky_and_clear():
+    n, w = 16, 16
+    dut = R22SDF(n, width=w, twiddle_width=16, scaling=(1,) * 4, rounding="trunc")
+    m = (1 << (w - 1)) - 1
+    re = np.zeros((1, n), dtype=np.int64)
+    im = np.zeros((1, n), dtype=np.int64)
+    for idx, (a, b) in {1: (m, m), 9: (-m - 1, -m - 1), 5: (-m - 1, m), 13: (m, -m - 1)}.items():
+        re[0, idx], im[0, idx] = a, b
+    _, _, over = dut.model(re, im)
+    assert over
+    flags = []
+
+    async def watch(ctx):
+        for _ in range(300):
+            await ctx.tick()
+        flags.append(ctx.get(dut.overflow))
+        ctx.set(dut.clear, 1)
+        await ctx.tick()
+        ctx.set(dut.clear, 0)
+        await ctx.tick()
+        flags.append(ctx.get(dut.overflow))
+
+    out, _, _ = simulate(dut, items_for(re, im), extra=[watch])
+    check(dut, re, im, out)
+    assert flags == [1, 0]
+
+
+def test_framing_error_flagged(rng):
+    n = 8
+    dut = R22SDF(n, width=16, twiddle_width=12)
+    re = rng.integers(-100, 100, (2, n))
+    items = items_for(re, re)
+    items[3]["first"] = 1  # a start of transform in the middle
+    flag = []
+
+    async def watch(ctx):
+        for _ in range(200):
+            await ctx.tick()
+        flag.append(ctx.get(dut.framing_error))
+
+    out, _, _ = simulate(dut, items, extra=[watch])
+    assert flag == [1]
+    check(dut, re, re, out)  # the data path does not care
+
+
+def test_output_is_bit_reversed_order():
+    n = 16
+    dut = R22SDF(n, width=16, twiddle_width=14)
+    re = np.zeros((1, n), dtype=np.int64)
+    re[0, 1] = 16 * 100  # single tone: bin k = exp(-2 pi j k / 16) * 100
+    out, _, _ = simulate(dut, items_for(re, np.zeros_like(re)))
+    nat = np.array([complex(o[0], o[1]) for o in out])[bitrev(n)]
+    ref = np.fft.fft(re[0]) / n
+    assert np.abs(nat - ref).max() < 2
+
+
+@pytest.mark.parametrize("kw,match", [(dict(n=4), "n=4"), (dict(n=2048), "n=2048"),
+                                      (dict(n=48), "n=48"), (dict(width=40), "width=40"),
+                                      (dict(scaling=(1, 1)), "scaling"),
+                                      (dict(rounding="up"), "rounding='up'")])
+def test_bad_parameters(kw, match):
+    with pytest.raises(ValueError, match=match):
+        R22SDF(**kw)

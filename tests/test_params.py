@@ -1,0 +1,55 @@
+import pytest
+
+from rtl.params import FixedParams
+
+
+def test_defaults_follow_the_paper():
+    p = FixedParams()
+    assert (p.win_w, p.win_h) == (64, 64)
+    assert p.fft_width == 32 and p.coef_width == 64 and p.coef_frac == 63
+    assert p.eta_shift == 3
+    assert (p.patch_w, p.patch_h) == (96, 96)
+    assert p.n_coef == 64 * 33
+    assert p.gauss_shift == 5  # sum(g) ~ 2*pi*sigma^2 = 25.1 < 32
+
+
+@pytest.mark.parametrize("field,value", [("win_w", 48), ("win_h", 100), ("win_w", 4),
+                                         ("win_h", 2048), ("win_w", 64.0)])
+def test_window_not_power_of_two(field, value):
+    with pytest.raises(ValueError, match=f"{field}={value!r}"):
+        FixedParams(**{field: value})
+
+
+def test_non_square_is_allowed():
+    p = FixedParams(win_w=128, win_h=64)
+    assert (p.big_w, p.big_h) == (256, 128)
+    assert p.half_w == 65
+
+
+@pytest.mark.parametrize("kw,match", [
+    (dict(fft_rounding="nearest"), "fft_rounding='nearest'"),
+    (dict(grey_weights=(1, 2)), "grey_weights"),
+    (dict(grey_weights=(300, 0, 0)), "grey_weights"),
+    (dict(coef_frac=64), "coef_frac"),
+    (dict(psr_exclude=10), "psr_exclude"),
+    (dict(fft_row_scaling=(1, 1)), "fft_row_scaling"),
+    (dict(reg=-1.0), "reg"),
+    (dict(gauss_sigma=0.0), "gauss_sigma"),
+])
+def test_bad_values(kw, match):
+    with pytest.raises(ValueError, match=match):
+        FixedParams(**kw)
+
+
+def test_unknown_parameter_named():
+    with pytest.raises(ValueError, match="fft_widht"):
+        FixedParams.from_dict({"fft_widht": 24})
+    with pytest.raises(ValueError, match="bogus"):
+        FixedParams().replace(bogus=1)
+    with pytest.raises(TypeError):
+        FixedParams(bogus=1)
+
+
+def test_frozen():
+    with pytest.raises(Exception):
+        FixedParams().win_w = 32
