@@ -1,0 +1,28 @@
+"""pytest entry: the R2^2SDF core's emitted Verilog under Icarus and
+Verilator, one build per parameter set."""
+
+import pytest
+
+from cocotb_tests.harness import BUILD, emit_verilog, have_simulator, run_cocotb
+from cocotb_tests.wrappers import AxisFFT
+from rtl.fft.r22sdf import R22SDF
+
+CONFIGS = [
+    dict(n=64, width=32, twiddle_width=18, rounding="half_up", scaling=[1] * 6, seed=11),
+    dict(n=16, width=24, twiddle_width=16, rounding="convergent", scaling=[1, 1, 0, 1], seed=12),
+    dict(n=128, width=18, twiddle_width=18, rounding="trunc", scaling=[1] * 7, seed=13),
+]
+
+
+@pytest.mark.parametrize("sim", ["icarus", "verilator"])
+@pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: f"n{c['n']}w{c['width']}")
+def test_fft1d(cfg, sim):
+    if not have_simulator(sim):
+        pytest.fail(f"simulator {sim} is not installed (.ci/run installs Icarus)")
+    name = f"fft1d_n{cfg['n']}_w{cfg['width']}"
+    core = R22SDF(cfg["n"], width=cfg["width"], twiddle_width=cfg["twiddle_width"],
+                  scaling=tuple(cfg["scaling"]), rounding=cfg["rounding"])
+    params = dict(cfg, latency=core.latency)
+    src = emit_verilog(AxisFFT(core), "fft1d", BUILD / name / "fft1d.v")
+    run_cocotb(sources=[src], toplevel="fft1d", module="cocotb_tests.fft1d_tb", simulator=sim,
+               build_name=name, params=params)
