@@ -9,7 +9,7 @@ ENVVARS     = VERILATOR_ROOT=$(VLROOT) PATH=$(VLROOT)/bin:$(abspath $(VENV))/bin
 
 FRAMES ?=
 SEQ    ?=
-SIM    ?= verilator
+SIM    ?= model
 JOBS   ?= auto
 
 .PHONY: all venv sim test test-fast bench synth verilog lint eval scenes docs clean distclean help
@@ -41,7 +41,11 @@ test: $(STAMP)
 	$(ENVVARS) $(PY) -m pytest -n $(JOBS) -q
 
 bench: $(STAMP)
-	$(ENVVARS) $(PY) -m sim.bench --out build/bench
+	@mkdir -p build/bench
+	$(ENVVARS) $(PY) -m sim.fft_sqnr --json build/bench/fft_sqnr.json
+
+synth: $(STAMP)
+	$(ENVVARS) $(PY) -m rtl.synth --out build/synth
 
 scenes: $(STAMP)
 	$(PY) -m sim.scenes --out build/scenes

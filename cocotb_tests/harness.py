@@ -62,7 +62,7 @@ def emit_verilog(component, name, path, ports=None):
 
 
 def run_cocotb(*, sources, toplevel, module, simulator, build_name, params=None, testcase=None,
-               timing=False, extra_build_args=(), waves=False, seed=None):
+               timing=False, extra_build_args=(), waves=False, seed=None, test_filter=None):
     """Build and run one cocotb test module on one simulator.
 
     Parameters
@@ -76,6 +76,9 @@ def run_cocotb(*, sources, toplevel, module, simulator, build_name, params=None,
         Unique per parameter set: the build directory.
     params : dict
         Passed to the tests as JSON in ``COCOTB_PARAMS``.
+    test_filter : str or None
+        Regular expression selecting test names (the slower simulator may
+        run a subset).
 
     Raises
     ------
@@ -95,8 +98,10 @@ def run_cocotb(*, sources, toplevel, module, simulator, build_name, params=None,
     runner = get_runner(simulator)
     build_args = list(extra_build_args)
     if simulator == "verilator":
-        build_args += ["-Wno-fatal", "-O3", "--x-assign", "fast", "--x-initial", "fast",
-                       "-CFLAGS", "-O1"]
+        # Verilator's own optimisations; the C++ keeps verilated.mk's levels
+        # (-Os for the per-cycle code, -O0 for construction code, which gcc
+        # otherwise takes minutes to optimise on designs with many signals).
+        build_args += ["-Wno-fatal", "-O3", "--x-assign", "fast", "--x-initial", "fast"]
         if timing:
             build_args += ["--timing", "-CFLAGS", "-std=c++20 -fcoroutines"]
     runner.build(sources=[str(s) for s in sources], hdl_toplevel=toplevel,
@@ -106,7 +111,7 @@ def run_cocotb(*, sources, toplevel, module, simulator, build_name, params=None,
                  "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     results = runner.test(test_module=module, hdl_toplevel=toplevel, build_dir=str(build_dir),
                           testcase=testcase, extra_env=extra_env, waves=waves,
-                          seed=seed, timescale=("1ns", "1ps"))
+                          seed=seed, timescale=("1ns", "1ps"), test_filter=test_filter)
     n_tests, n_fail = get_results(results)
     assert n_tests > 0, f"no cocotb test ran in {module} on {simulator}"
     assert n_fail == 0, f"{n_fail} of {n_tests} cocotb tests failed in {module} on {simulator}"

@@ -37,16 +37,25 @@ def sat_limits(width):
 def saturate(m, x, width, name=None):
     """Clamp signed ``x`` to ``width`` bits.
 
+    Overflow is read from the bits above the sign bit (all equal to the sign
+    bit unless the value is out of range), which costs one LUT level instead
+    of two magnitude comparators.
+
     Returns
     -------
     (value, overflow) : (Signal signed(width), Signal 1-bit), combinational.
     """
     lo, hi = sat_limits(width)
+    x = Value.cast(x)
     out = Signal(signed(width), name=(name + "_sat") if name else None)
     over = Signal(name=(name + "_ovf") if name else None)
+    if len(x) <= width:
+        m.d.comb += [out.eq(x), over.eq(0)]
+        return out, over
+    top = x[width - 1:]
+    neg = x[-1]
     m.d.comb += [
-        over.eq((x > hi) | (x < lo)),
-        out.eq(Mux(x > hi, hi, Mux(x < lo, lo, x))),
+        over.eq(~(top.all() | ~top.any())),
+        out.eq(Mux(over, Mux(neg, lo, hi), x[:width])),
     ]
     return out, over
-

@@ -87,7 +87,7 @@ class FixedParams:
     pre_rounding: str = "half_up"
     fft_width: int = 32
     twiddle_width: int = 18
-    fft_rounding: str = "half_up"
+    fft_rounding: str = "convergent"
     fft_row_scaling: tuple = None
     fft_col_scaling: tuple = None
     coef_width: int = 64

@@ -4,9 +4,9 @@ docs/fixed_point.md states (measured on the default sequence)."""
 from sim.accuracy import measure
 from sim.scenes import DEFAULT_SEQUENCE, get_scene
 
-STATED = dict(pre_max_abs=3.8e-4, fft_max_abs=4.9e-5, h_rel_median=1.3e-4, h_rel_p99=1.3e-3,
-              h_sae=4.6e-5, resp_max_abs=2.5e-5, resp_sae=1.4e-2, psr_rel=3.4e-5,
-              a_rel_max=8.9e-5, b_rel_max=1.3e-4)
+STATED = dict(pre_max_abs=3.8e-4, fft_max_abs=4.8e-5, h_rel_median=1.3e-4, h_rel_p99=1.3e-3,
+              h_sae=4.4e-5, resp_max_abs=2.5e-5, resp_sae=1.4e-2, psr_rel=3.6e-5,
+              a_rel_max=8.8e-5, b_rel_max=1.3e-4)
 
 
 def test_errors_within_stated_tolerance():

@@ -22,7 +22,9 @@ Arithmetic
 ----------
 * Every butterfly output is ``round_shift(a +- b, s, rounding)`` with ``s``
   from the per-stage scaling schedule (one entry per butterfly stage), then
-  saturated to ``width`` bits. With ``s = 1`` no overflow is possible.
+  saturated to ``width`` bits. With ``s = 1`` only the extreme difference
+  ``(2**(w-1) - 1) - (-2**(w-1))`` (or a sum with a negated ``-2**(w-1)``
+  in BF2II), rounded upward, can overflow.
 * Twiddles are ``round(cos, sin * 2**(tw-2))`` (``floor(x + 0.5)``), so +1 is
   exact. A product is ``round_shift(a*c - b*d, tw-2, rounding)`` with the two
   partial products summed exactly first, then saturated.

@@ -91,7 +91,7 @@ class R22SDF(wiring.Component):
     clear : In(1)
     """
 
-    def __init__(self, n=64, *, width=32, twiddle_width=18, scaling=None, rounding="half_up"):
+    def __init__(self, n=64, *, width=32, twiddle_width=18, scaling=None, rounding="convergent"):
         if not is_pow2(n) or not 8 <= n <= 1024:
             raise ValueError(f"n={n!r} must be a power of two from 8 to 1024")
         if not isinstance(width, int) or not 8 <= width <= 32:
@@ -154,7 +154,9 @@ class R22SDF(wiring.Component):
         if depth <= SRL_MAX:
             prev = x
             for k in range(depth):
-                r = Signal(len(x), name=f"{name}_d{k}")
+                # no reset: lets synthesis use SRLs; stale contents after a
+                # reset never reach the output (see the warm-up counter)
+                r = Signal(len(x), name=f"{name}_d{k}", reset_less=True)
                 with m.If(en):
                     m.d.sync += r.eq(prev)
                 prev = r
