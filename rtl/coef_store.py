@@ -1,0 +1,114 @@
+"""BRAM A, B and Hc: the coefficient store, with the PS's BRAM port.
+
+Five memories of ``n_coef`` 64-bit words (A real, A imaginary, B, Hc real,
+Hc imaginary), each true dual port:
+
+* port A (``sync``): the PL's single read/write port, one address for all
+  five memories (``pl_addr``); read data one clock after the address,
+  writes per memory (``pl_we_*``);
+* port B (``coef`` domain, clocked by ``bram_coef_clk``): the Xilinx
+  ``BRAM_PORTB`` signals of an AXI BRAM Controller, 32-bit, byte address,
+  one clock read latency, in the layout of ``sw_ps/layout.py``: byte
+  ``64*k + 8*part + 4*half``. Parts 0-2 (A, B) are read/write with byte
+  enables; parts 4-5 (Hc) are read-only; everything else reads 0; ``rst``
+  forces the read data to 0.
+
+The PL writes A and B only while it updates them and Hc only while it
+derives it, and the PS writes only while the core is idle (software
+protocol), so no port ever reads a half-written entry.
+"""
+
+from amaranth import C, Cat, Module, Mux, Signal, signed
+from amaranth.lib import wiring
+from amaranth.lib.memory import Memory
+from amaranth.lib.wiring import In, Out
+
+from .params import FixedParams
+from sw_ps.layout import PART_A_IM, PART_A_RE, PART_B, PART_H_IM, PART_H_RE, coef_aperture
+
+__all__ = ["CoefStore", "PARTS"]
+
+#: Memory names in part order of the PS layout.
+PARTS = (("a_re", PART_A_RE, True), ("a_im", PART_A_IM, True), ("b", PART_B, True),
+         ("h_re", PART_H_RE, False), ("h_im", PART_H_IM, False))
+
+
+class CoefStore(wiring.Component):
+    """Coefficient memories with one PL port and one PS (BRAM_PORTB) port.
+
+    Parameters
+    ----------
+    params : FixedParams
+    """
+
+    def __init__(self, params=None):
+        self.params = p = params or FixedParams()
+        self._abits = (coef_aperture(p) - 1).bit_length()
+        sig = {
+            "pl_addr": In(range(p.n_coef)),
+            "bram_coef_addr": In(32),
+            "bram_coef_din": In(32),
+            "bram_coef_dout": Out(32),
+            "bram_coef_en": In(1),
+            "bram_coef_we": In(4),
+            "bram_coef_rst": In(1),
+        }
+        for name, _, _ in PARTS:
+            sig[f"pl_rd_{name}"] = Out(signed(p.coef_width))
+            sig[f"pl_wd_{name}"] = In(signed(p.coef_width))
+            sig[f"pl_we_{name}"] = In(1)
+        super().__init__(sig)
+
+    @property
+    def address_bits(self):
+        """Byte-address bits the PS port decodes (the aperture)."""
+        return self._abits
+
+    def elaborate(self, platform):
+        m = Module()
+        p = self.params
+        n = p.n_coef
+        kb = (n - 1).bit_length()
+        addr = self.bram_coef_addr
+        k = addr[6:6 + kb]
+        part = addr[3:6]
+        half = addr[2]
+        in_range = (addr[6:self._abits] < n) if self._abits > 6 else 1
+        # registered select for the read mux (one clock read latency)
+        sel_part = Signal(3)
+        sel_half = Signal()
+        sel_ok = Signal()
+        m.d.coef += [sel_part.eq(Mux(self.bram_coef_en, part, sel_part)),
+                     sel_half.eq(Mux(self.bram_coef_en, half, sel_half)),
+                     sel_ok.eq(Mux(self.bram_coef_en, in_range, sel_ok))]
+        ps_data = {}
+        for name, pnum, writable in PARTS:
+            mem = Memory(shape=p.coef_width, depth=n, init=[])
+            m.submodules[f"mem_{name}"] = mem
+            pl_r = mem.read_port()
+            pl_w = mem.write_port()
+            m.d.comb += [pl_r.addr.eq(self.pl_addr), pl_w.addr.eq(self.pl_addr),
+                         pl_w.data.eq(getattr(self, f"pl_wd_{name}")),
+                         pl_w.en.eq(getattr(self, f"pl_we_{name}")),
+                         getattr(self, f"pl_rd_{name}").eq(pl_r.data)]
+            ps_r = mem.read_port(domain="coef")
+            m.d.comb += [ps_r.addr.eq(k), ps_r.en.eq(self.bram_coef_en)]
+            ps_data[pnum] = ps_r.data
+            if writable:
+                ps_w = mem.write_port(domain="coef", granularity=8)
+                sel = self.bram_coef_en & (part == pnum) & in_range
+                m.d.comb += [
+                    ps_w.addr.eq(k),
+                    ps_w.data.eq(Cat(self.bram_coef_din, self.bram_coef_din)),
+                    ps_w.en.eq(Mux(sel, Mux(half, Cat(C(0, 4), self.bram_coef_we),
+                                            Cat(self.bram_coef_we, C(0, 4))), 0)),
+                ]
+        word = Signal(p.coef_width)
+        with m.Switch(sel_part):
+            for pnum, data in ps_data.items():
+                with m.Case(pnum):
+                    m.d.comb += word.eq(data)
+        m.d.comb += self.bram_coef_dout.eq(
+            Mux(self.bram_coef_rst | ~sel_ok, 0, Mux(sel_half, word[32:], word[:32])))
+        return m
+

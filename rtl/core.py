@@ -1,0 +1,306 @@
+"""The tracker core: everything between the captured big window and the new
+position, A, B and Hc (paper Fig. 3 and 4, red and blue blocks), as one
+time-multiplexed datapath.
+
+Per captured frame (``big_done``), with ``operate`` set:
+
+1. TRACK: the window reader replays the tracking window (the centre of the
+   big window) twice into the preprocessor; its output runs through the 2-D
+   FFT; the spectrum leaves the FFT through the correlation multiplier
+   (``F * Hc``) straight back into the same FFT's input as an inverse
+   block; the response leaves into the peak/PSR unit, which also reads the
+   peak's neighbourhood back through the FFT's auxiliary port.
+2. The new position: ``clamp(position + wrapped displacement)`` if ``track``.
+3. UPDATE (``update`` set and ``PSR >= PSR_THRESHOLD``, a threshold of 0
+   always passes): the window at the new position, read from the same big
+   window, preprocessed and transformed, feeds the update unit, which
+   rewrites A and B and derives Hc.
+
+One 2-D FFT instance, one preprocessor and one window reader serve all of
+it; the frame's budget is what pays for the sharing (``docs/core.md``).
+Other commands: PATCH (copy the patch around the position from the big
+window into BRAM PATCH TO PS, on the frame after ``capture_patch``) and
+DERIVE (Hc from the A and B the PS wrote).
+
+Hc is written only by the update and derive passes, which run after the
+tracking read of Hc and never concurrently with it (one sequencer): it
+cannot be torn, so it is not double-buffered.
+"""
+
+from amaranth import Cat, Module, Mux, Signal, signed
+from amaranth.lib import data, stream, wiring
+from amaranth.lib.memory import Memory
+from amaranth.lib.wiring import In, Out
+
+from .cmul import CorrelationMultiplier
+from .coef_store import CoefStore
+from .fft.fft2d import FFT2D
+from .params import FixedParams, ilog2
+from .patch_store import PatchStore
+from .peak import PeakPsr
+from .preproc import Preprocessor
+from .update import UpdateUnit
+from .window_reader import COORD, WindowReader
+
+__all__ = ["TrackerCore", "big_layout"]
+
+
+def big_layout(params):
+    """Payload of the front end's big-window stream."""
+    return data.StructLayout({"grey": 8, "col": range(params.big_w), "row": range(params.big_h),
+                              "in_win": 1, "first": 1, "last": 1})
+
+
+class TrackerCore(wiring.Component):
+    """Sequencer and datapath of the tracker.
+
+    Parameters
+    ----------
+    params : FixedParams
+    """
+
+    def __init__(self, params=None):
+        self.params = p = params or FixedParams()
+        self.reader = WindowReader(p)
+        self.pre = Preprocessor(p)
+        self.fft = FFT2D(p.win_w, p.win_h, width=p.fft_width, twiddle_width=p.twiddle_width,
+                         row_scaling=p.fft_row_scaling, col_scaling=p.fft_col_scaling,
+                         rounding=p.fft_rounding)
+        self.cmul = CorrelationMultiplier(p)
+        self.peakunit = PeakPsr(p)
+        self.upd = UpdateUnit(p)
+        self.coef = CoefStore(p)
+        self.patch = PatchStore(p)
+        lw, lh = ilog2(p.win_w), ilog2(p.win_h)
+        super().__init__({
+            # from the video front end
+            "big": In(stream.Signature(big_layout(p))),
+            "big_done": In(1),
+            "big_abort": In(1),
+            "frame_w": In(13), "frame_h": In(12),
+            "sof": In(1),
+            "in_sync": In(1),
+            # to the video front end
+            "capture": Out(1),
+            "pos_x": Out(13), "pos_y": Out(12),
+            # control (registers)
+            "operate": In(1), "track": In(1), "update": In(1),
+            "cmd_capture_patch": In(1), "cmd_h_from_ps": In(1), "cmd_start_at_init": In(1),
+            "init_x": In(13), "init_y": In(12),
+            "psr_threshold": In(p.psr_width),
+            # status (registers)
+            "busy": Out(1), "patch_ready": Out(1), "h_ready": Out(1), "updated": Out(1),
+            "peak": Out(signed(p.fft_width)), "psr": Out(p.psr_width), "cycles": Out(32),
+            "ev_frame_done": Out(1), "ev_patch_done": Out(1), "ev_h_done": Out(1),
+            "ev_fft_overflow": Out(1), "ev_cmul_overflow": Out(1), "ev_coef_saturated": Out(1),
+            "ev_div_by_zero": Out(1), "ev_pre_overflow": Out(1), "ev_overrun": Out(1),
+            "ev_fft_framing": Out(1),
+            # PS BRAM ports
+            "bram_coef_addr": In(32), "bram_coef_din": In(32), "bram_coef_dout": Out(32),
+            "bram_coef_en": In(1), "bram_coef_we": In(4), "bram_coef_rst": In(1),
+            "bram_patch_addr": In(32), "bram_patch_din": In(32), "bram_patch_dout": Out(32),
+            "bram_patch_en": In(1), "bram_patch_we": In(4), "bram_patch_rst": In(1),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        p = self.params
+        W, H = p.win_w, p.win_h
+        m.submodules.reader = rd = self.reader
+        m.submodules.pre = pre = self.pre
+        m.submodules.fft = fft = self.fft
+        m.submodules.cmul = cm = self.cmul
+        m.submodules.peak = pk = self.peakunit
+        m.submodules.upd = up = self.upd
+        m.submodules.coef = cs = self.coef
+        m.submodules.patch = ps = self.patch
+
+        # -- PS ports ---------------------------------------------------------
+        for name in ("addr", "din", "en", "we", "rst"):
+            m.d.comb += [getattr(cs, f"bram_coef_{name}").eq(getattr(self, f"bram_coef_{name}")),
+                         getattr(ps, f"bram_patch_{name}").eq(getattr(self, f"bram_patch_{name}"))]
+        m.d.comb += [self.bram_coef_dout.eq(cs.bram_coef_dout),
+                     self.bram_patch_dout.eq(ps.bram_patch_dout)]
+
+        # -- big-window buffer: written by the front end, read by the reader --
+        big = Memory(shape=8, depth=p.big_w * p.big_h, init=[])
+        m.submodules.big = big
+        bw = big.write_port()
+        br = big.read_port()
+        m.d.comb += [
+            self.big.ready.eq(1),
+            bw.addr.eq(Cat(self.big.payload.col, self.big.payload.row)),
+            bw.data.eq(self.big.payload.grey),
+            bw.en.eq(self.big.valid),
+            br.addr.eq(rd.mem_addr), br.en.eq(rd.mem_en), rd.mem_data.eq(br.data),
+        ]
+
+        # -- position and the frame it belongs to -----------------------------
+        pos_x = Signal(signed(COORD))
+        pos_y = Signal(signed(COORD))
+        cap_x = Signal(signed(COORD))    # position the captured big window is centred on
+        cap_y = Signal(signed(COORD))
+        fw = Signal(14)
+        fh = Signal(13)
+        m.d.comb += [self.pos_x.eq(pos_x), self.pos_y.eq(pos_y)]
+        with m.If(self.big.valid & self.big.payload.first):
+            m.d.sync += [cap_x.eq(pos_x), cap_y.eq(pos_y), fw.eq(self.frame_w), fh.eq(self.frame_h)]
+        with m.If(self.cmd_start_at_init):
+            m.d.sync += [pos_x.eq(self.init_x), pos_y.eq(self.init_y)]
+
+        # -- stream routing -------------------------------------------------------
+        in_sel = Signal()        # FFT input: 0 preprocessor, 1 correlation multiplier
+        out_sel = Signal(2)      # FFT output: 0 multiplier, 1 peak, 2 update unit
+        OUT_CMUL, OUT_PEAK, OUT_UPD = 0, 1, 2
+        wiring.connect(m, rd.o, pre.i)
+        with m.If(in_sel):
+            wiring.connect(m, cm.o, fft.i)
+        with m.Else():
+            wiring.connect(m, pre.o, fft.i)
+        with m.Switch(out_sel):
+            with m.Case(OUT_CMUL):
+                wiring.connect(m, fft.o, cm.i)
+            with m.Case(OUT_PEAK):
+                wiring.connect(m, fft.o, pk.i)
+            with m.Case(OUT_UPD):
+                wiring.connect(m, fft.o, up.i)
+        m.d.comb += [fft.aux_addr.eq(pk.aux_addr), fft.aux_en.eq(pk.aux_en),
+                     pk.aux_data.eq(fft.aux_data)]
+
+        # coefficient store PL port: the multiplier reads Hc, the update unit owns the rest
+        m.d.comb += [
+            cs.pl_addr.eq(Mux(up.busy, up.addr, cm.h_addr)),
+            cm.h_re.eq(cs.pl_rd_h_re), cm.h_im.eq(cs.pl_rd_h_im),
+            up.rd_a_re.eq(cs.pl_rd_a_re), up.rd_a_im.eq(cs.pl_rd_a_im), up.rd_b.eq(cs.pl_rd_b),
+            cs.pl_wd_a_re.eq(up.wd_a_re), cs.pl_wd_a_im.eq(up.wd_a_im), cs.pl_wd_b.eq(up.wd_b),
+            cs.pl_wd_h_re.eq(up.wd_h_re), cs.pl_wd_h_im.eq(up.wd_h_im),
+            cs.pl_we_a_re.eq(up.we_ab), cs.pl_we_a_im.eq(up.we_ab), cs.pl_we_b.eq(up.we_ab),
+            cs.pl_we_h_re.eq(up.we_h), cs.pl_we_h_im.eq(up.we_h),
+        ]
+
+        # -- sequencer ----------------------------------------------------------
+        IDLE, T_READ2, T_WAIT, U_READ2, U_WAIT, P_COPY, DERIVE, FINISH = range(8)
+        st = Signal(range(8))
+        patch_pending = Signal()
+        captured = Signal()      # a complete big window waits for processing
+        new_x = Signal(signed(COORD))
+        new_y = Signal(signed(COORD))
+        cyc = Signal(32)
+        counting = Signal()
+        do_update = Signal()
+        m.d.comb += self.busy.eq((st != IDLE) | captured)
+        m.d.comb += self.capture.eq(~self.busy & (self.operate | patch_pending) & self.in_sync)
+
+        with m.If(self.cmd_capture_patch):
+            m.d.sync += [patch_pending.eq(1), self.patch_ready.eq(0)]
+        with m.If(self.cmd_h_from_ps):
+            m.d.sync += self.h_ready.eq(0)
+        with m.If(self.big_done):
+            m.d.sync += captured.eq(1)
+        with m.If(counting):
+            m.d.sync += cyc.eq(cyc + 1)
+
+        def start_reader(cx, cy, patch=0):
+            m.d.comb += [rd.start.eq(1), rd.cx.eq(cx), rd.cy.eq(cy), rd.bx.eq(cap_x - W),
+                         rd.by.eq(cap_y - H), rd.fw.eq(fw), rd.fh.eq(fh), rd.patch.eq(patch)]
+
+        # patch copy: the reader's pixels go to the patch store in order
+        patch_idx = Signal(range(p.patch_w * p.patch_h))
+        patch_mode = st == P_COPY
+        with m.If(patch_mode):
+            m.d.comb += [pre.i.valid.eq(0), rd.o.ready.eq(1),
+                         ps.pl_we.eq(rd.o.valid), ps.pl_addr.eq(patch_idx),
+                         ps.pl_data.eq(rd.o.payload.grey)]
+            with m.If(rd.o.valid):
+                m.d.sync += patch_idx.eq(patch_idx + 1)
+
+        fft_in_last = fft.i.valid & fft.i.ready & fft.i.payload.last
+        fft_out_last = fft.o.valid & fft.o.ready & fft.o.payload.last
+        thr_ok = (self.psr_threshold == 0) | (pk.psr >= self.psr_threshold)
+
+        with m.Switch(st):
+            with m.Case(IDLE):
+                with m.If(captured & patch_pending):
+                    start_reader(cap_x, cap_y, patch=1)
+                    m.d.sync += [st.eq(P_COPY), patch_idx.eq(0), captured.eq(0),
+                                 patch_pending.eq(0)]
+                with m.Elif(captured & self.operate):
+                    start_reader(cap_x, cap_y)
+                    m.d.sync += [st.eq(T_READ2), in_sel.eq(0), out_sel.eq(OUT_CMUL),
+                                 captured.eq(0), cyc.eq(0), counting.eq(1)]
+                with m.Elif(captured):
+                    m.d.sync += captured.eq(0)     # nothing to do with this frame
+                with m.Elif(self.cmd_h_from_ps):
+                    m.d.comb += up.start_derive.eq(1)
+                    m.d.sync += st.eq(DERIVE)
+            with m.Case(T_READ2):
+                # second pass of the same window; the preprocessor holds it
+                # until its statistics are ready
+                with m.If(~rd.busy):
+                    start_reader(cap_x, cap_y)
+                    m.d.sync += st.eq(T_WAIT)
+            with m.Case(T_WAIT):
+                with m.If(fft_in_last & ~in_sel):
+                    m.d.sync += in_sel.eq(1)
+                with m.If(fft_out_last & (out_sel == OUT_CMUL)):
+                    m.d.sync += out_sel.eq(OUT_PEAK)
+                with m.If(pk.done):
+                    nx = Mux(self.track, cap_x + pk.dx, cap_x)
+                    ny = Mux(self.track, cap_y + pk.dy, cap_y)
+                    cx = Mux(nx < 0, 0, Mux(nx >= fw, fw - 1, nx))
+                    cy = Mux(ny < 0, 0, Mux(ny >= fh, fh - 1, ny))
+                    m.d.sync += [new_x.eq(cx), new_y.eq(cy), self.peak.eq(pk.peak),
+                                 self.psr.eq(pk.psr)]
+                    with m.If(self.update & thr_ok):
+                        m.d.sync += [st.eq(U_READ2), do_update.eq(1), in_sel.eq(0),
+                                     out_sel.eq(OUT_UPD)]
+                        m.d.comb += up.start_update.eq(1)
+                        start_reader(cx, cy)
+                    with m.Else():
+                        m.d.sync += [st.eq(FINISH), do_update.eq(0)]
+            with m.Case(U_READ2):
+                with m.If(~rd.busy):
+                    start_reader(new_x, new_y)
+                    m.d.sync += st.eq(U_WAIT)
+            with m.Case(U_WAIT):
+                with m.If(up.done):
+                    m.d.sync += st.eq(FINISH)
+            with m.Case(P_COPY):
+                with m.If(rd.o.valid & rd.o.payload.last):
+                    m.d.sync += [st.eq(IDLE), self.patch_ready.eq(1)]
+                    m.d.comb += self.ev_patch_done.eq(1)
+            with m.Case(DERIVE):
+                with m.If(up.done):
+                    m.d.sync += [st.eq(IDLE), self.h_ready.eq(1)]
+                    m.d.comb += self.ev_h_done.eq(1)
+            with m.Case(FINISH):
+                m.d.sync += [pos_x.eq(new_x), pos_y.eq(new_y), self.updated.eq(do_update),
+                             self.cycles.eq(cyc), counting.eq(0), st.eq(IDLE)]
+                m.d.comb += self.ev_frame_done.eq(1)
+
+        # a frame went by without a capture although the tracker was running
+        # at its start: the core was still busy when that frame's window began
+        frame_captured = Signal()
+        frame_aborted = Signal()
+        op_at_sof = Signal()
+        with m.If(self.big_done):
+            m.d.sync += frame_captured.eq(1)
+        with m.If(self.big_abort):
+            m.d.sync += frame_aborted.eq(1)
+        with m.If(self.sof):
+            m.d.sync += [frame_captured.eq(0), frame_aborted.eq(0),
+                         op_at_sof.eq(self.operate & self.in_sync)]
+        m.d.comb += self.ev_overrun.eq(self.sof & op_at_sof & ~frame_captured & ~frame_aborted)
+
+        m.d.comb += [
+            self.ev_fft_overflow.eq(fft.overflow),
+            self.ev_fft_framing.eq(fft.framing_error),
+            self.ev_cmul_overflow.eq(cm.overflow),
+            self.ev_coef_saturated.eq(up.coef_saturated),
+            self.ev_div_by_zero.eq(up.div_by_zero),
+            self.ev_pre_overflow.eq(pre.overflow),
+            # the FFT's flags are sticky; they have set the status register by
+            # the end of the frame, so clear them for the next one
+            fft.clear.eq(st == FINISH),
+        ]
+        return m

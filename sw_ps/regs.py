@@ -1,0 +1,341 @@
+"""The PS driver's view of the control registers (``s_axi_ctrl``).
+
+Offsets and field constants are written out here as a driver author would
+(the C side uses the generated ``mosse4k_regs.h``); ``tests/test_regmap.py``
+checks every one against :data:`rtl.regmap.REGISTERS`, in both directions.
+
+Naming: ``<REG>`` is the byte offset, ``<REG>_<FIELD>_SHIFT`` and
+``<REG>_<FIELD>_MASK`` (in place) locate every field, and a one-bit field
+also has ``<REG>_<FIELD>`` = its bit. :data:`ACCESS` and :data:`FIELDS`
+describe each register for :class:`Regs`.
+"""
+
+__all__ = ["Regs", "ACCESS", "FIELDS", "ID_VALUE"]
+
+#: What ID reads: "MOS4".
+ID_VALUE = 0x4D4F5334
+
+# -- offsets -------------------------------------------------------------------
+ID = 0x000
+CONFIG = 0x004
+CONTROL = 0x008
+COMMAND = 0x00C
+STATUS = 0x010
+IRQ_STATUS = 0x014
+IRQ_ENABLE = 0x018
+INIT_POS = 0x020
+POSITION = 0x024
+FRAME_COUNT = 0x028
+PEAK = 0x02C
+PSR = 0x030
+PSR_THRESHOLD = 0x034
+CYCLES = 0x038
+FLAGS = 0x03C
+FRAME_SIZE = 0x040
+ERR_TLAST = 0x044
+ERR_SOF = 0x048
+GREY_WEIGHTS = 0x050
+BOX_COLOUR = 0x054
+BOX_SIZE = 0x058
+
+# -- ID (ro) ---------------------------------------------------------------------
+ID_ID_SHIFT = 0
+ID_ID_MASK = 0xFFFFFFFF
+
+# -- CONFIG (ro, constants of the bitstream) -----------------------------------------
+CONFIG_LOG2_WIN_W_SHIFT = 0
+CONFIG_LOG2_WIN_W_MASK = 0xF << 0
+CONFIG_LOG2_WIN_H_SHIFT = 4
+CONFIG_LOG2_WIN_H_MASK = 0xF << 4
+CONFIG_FFT_WIDTH_SHIFT = 8
+CONFIG_FFT_WIDTH_MASK = 0x3F << 8
+CONFIG_COEF_WIDTH_SHIFT = 14
+CONFIG_COEF_WIDTH_MASK = 0x7F << 14
+
+# -- CONTROL (rw) ----------------------------------------------------------------
+CONTROL_OPERATE = 1 << 0
+CONTROL_OPERATE_SHIFT = 0
+CONTROL_OPERATE_MASK = CONTROL_OPERATE
+CONTROL_TRACK = 1 << 1
+CONTROL_TRACK_SHIFT = 1
+CONTROL_TRACK_MASK = CONTROL_TRACK
+CONTROL_UPDATE = 1 << 2
+CONTROL_UPDATE_SHIFT = 2
+CONTROL_UPDATE_MASK = CONTROL_UPDATE
+CONTROL_BOX_EN = 1 << 3
+CONTROL_BOX_EN_SHIFT = 3
+CONTROL_BOX_EN_MASK = CONTROL_BOX_EN
+
+# -- COMMAND (wo, self-clearing) ---------------------------------------------------
+COMMAND_CAPTURE_PATCH = 1 << 0
+COMMAND_CAPTURE_PATCH_SHIFT = 0
+COMMAND_CAPTURE_PATCH_MASK = COMMAND_CAPTURE_PATCH
+COMMAND_H_FROM_PS = 1 << 1
+COMMAND_H_FROM_PS_SHIFT = 1
+COMMAND_H_FROM_PS_MASK = COMMAND_H_FROM_PS
+COMMAND_SOFT_RESET = 1 << 2
+COMMAND_SOFT_RESET_SHIFT = 2
+COMMAND_SOFT_RESET_MASK = COMMAND_SOFT_RESET
+COMMAND_START_AT_INIT = 1 << 3
+COMMAND_START_AT_INIT_SHIFT = 3
+COMMAND_START_AT_INIT_MASK = COMMAND_START_AT_INIT
+
+# -- STATUS (ro) -----------------------------------------------------------------
+STATUS_BUSY = 1 << 0
+STATUS_BUSY_SHIFT = 0
+STATUS_BUSY_MASK = STATUS_BUSY
+STATUS_PATCH_READY = 1 << 1
+STATUS_PATCH_READY_SHIFT = 1
+STATUS_PATCH_READY_MASK = STATUS_PATCH_READY
+STATUS_H_READY = 1 << 2
+STATUS_H_READY_SHIFT = 2
+STATUS_H_READY_MASK = STATUS_H_READY
+STATUS_IN_SYNC = 1 << 3
+STATUS_IN_SYNC_SHIFT = 3
+STATUS_IN_SYNC_MASK = STATUS_IN_SYNC
+STATUS_UPDATED = 1 << 4
+STATUS_UPDATED_SHIFT = 4
+STATUS_UPDATED_MASK = STATUS_UPDATED
+
+# -- IRQ_STATUS (w1c) and IRQ_ENABLE (rw): same bits -----------------------------------
+IRQ_STATUS_FRAME_DONE = 1 << 0
+IRQ_STATUS_FRAME_DONE_SHIFT = 0
+IRQ_STATUS_FRAME_DONE_MASK = IRQ_STATUS_FRAME_DONE
+IRQ_STATUS_PATCH_DONE = 1 << 1
+IRQ_STATUS_PATCH_DONE_SHIFT = 1
+IRQ_STATUS_PATCH_DONE_MASK = IRQ_STATUS_PATCH_DONE
+IRQ_STATUS_H_DONE = 1 << 2
+IRQ_STATUS_H_DONE_SHIFT = 2
+IRQ_STATUS_H_DONE_MASK = IRQ_STATUS_H_DONE
+
+IRQ_ENABLE_FRAME_DONE = 1 << 0
+IRQ_ENABLE_FRAME_DONE_SHIFT = 0
+IRQ_ENABLE_FRAME_DONE_MASK = IRQ_ENABLE_FRAME_DONE
+IRQ_ENABLE_PATCH_DONE = 1 << 1
+IRQ_ENABLE_PATCH_DONE_SHIFT = 1
+IRQ_ENABLE_PATCH_DONE_MASK = IRQ_ENABLE_PATCH_DONE
+IRQ_ENABLE_H_DONE = 1 << 2
+IRQ_ENABLE_H_DONE_SHIFT = 2
+IRQ_ENABLE_H_DONE_MASK = IRQ_ENABLE_H_DONE
+
+# -- INIT_POS (rw) and POSITION (ro): x in [12:0], y in [27:16] ---------------------------
+INIT_POS_X_SHIFT = 0
+INIT_POS_X_MASK = 0x1FFF << 0
+INIT_POS_Y_SHIFT = 16
+INIT_POS_Y_MASK = 0xFFF << 16
+
+POSITION_X_SHIFT = 0
+POSITION_X_MASK = 0x1FFF << 0
+POSITION_Y_SHIFT = 16
+POSITION_Y_MASK = 0xFFF << 16
+
+# -- 32-bit counters and values ------------------------------------------------------
+FRAME_COUNT_COUNT_SHIFT = 0
+FRAME_COUNT_COUNT_MASK = 0xFFFFFFFF
+PEAK_VALUE_SHIFT = 0
+PEAK_VALUE_MASK = 0xFFFFFFFF          # signed Q7.24
+PSR_VALUE_SHIFT = 0
+PSR_VALUE_MASK = 0xFFFFFFFF           # unsigned Q16.16
+PSR_THRESHOLD_VALUE_SHIFT = 0
+PSR_THRESHOLD_VALUE_MASK = 0xFFFFFFFF
+CYCLES_COUNT_SHIFT = 0
+CYCLES_COUNT_MASK = 0xFFFFFFFF
+
+# -- FLAGS (w1c) -------------------------------------------------------------------
+FLAGS_FFT_OVERFLOW = 1 << 0
+FLAGS_FFT_OVERFLOW_SHIFT = 0
+FLAGS_FFT_OVERFLOW_MASK = FLAGS_FFT_OVERFLOW
+FLAGS_CMUL_OVERFLOW = 1 << 1
+FLAGS_CMUL_OVERFLOW_SHIFT = 1
+FLAGS_CMUL_OVERFLOW_MASK = FLAGS_CMUL_OVERFLOW
+FLAGS_COEF_SATURATED = 1 << 2
+FLAGS_COEF_SATURATED_SHIFT = 2
+FLAGS_COEF_SATURATED_MASK = FLAGS_COEF_SATURATED
+FLAGS_DIV_BY_ZERO = 1 << 3
+FLAGS_DIV_BY_ZERO_SHIFT = 3
+FLAGS_DIV_BY_ZERO_MASK = FLAGS_DIV_BY_ZERO
+FLAGS_PRE_OVERFLOW = 1 << 4
+FLAGS_PRE_OVERFLOW_SHIFT = 4
+FLAGS_PRE_OVERFLOW_MASK = FLAGS_PRE_OVERFLOW
+FLAGS_OVERRUN = 1 << 5
+FLAGS_OVERRUN_SHIFT = 5
+FLAGS_OVERRUN_MASK = FLAGS_OVERRUN
+FLAGS_FRAMING = 1 << 6
+FLAGS_FRAMING_SHIFT = 6
+FLAGS_FRAMING_MASK = FLAGS_FRAMING
+FLAGS_FFT_FRAMING = 1 << 7
+FLAGS_FFT_FRAMING_SHIFT = 7
+FLAGS_FFT_FRAMING_MASK = FLAGS_FFT_FRAMING
+
+# -- FRAME_SIZE (ro) -----------------------------------------------------------------
+FRAME_SIZE_WIDTH_SHIFT = 0
+FRAME_SIZE_WIDTH_MASK = 0x1FFF << 0
+FRAME_SIZE_HEIGHT_SHIFT = 16
+FRAME_SIZE_HEIGHT_MASK = 0xFFF << 16
+
+# -- framing error counters (ro, 16-bit halves) ------------------------------------------
+ERR_TLAST_EARLY_SHIFT = 0
+ERR_TLAST_EARLY_MASK = 0xFFFF << 0
+ERR_TLAST_LATE_SHIFT = 16
+ERR_TLAST_LATE_MASK = 0xFFFF << 16
+ERR_SOF_MISSING_SHIFT = 0
+ERR_SOF_MISSING_MASK = 0xFFFF << 0
+ERR_SOF_MID_FRAME_SHIFT = 16
+ERR_SOF_MID_FRAME_MASK = 0xFFFF << 16
+
+# -- video overlay (rw) ----------------------------------------------------------------
+GREY_WEIGHTS_R_SHIFT = 0
+GREY_WEIGHTS_R_MASK = 0xFF << 0
+GREY_WEIGHTS_G_SHIFT = 8
+GREY_WEIGHTS_G_MASK = 0xFF << 8
+GREY_WEIGHTS_B_SHIFT = 16
+GREY_WEIGHTS_B_MASK = 0xFF << 16
+
+BOX_COLOUR_B_SHIFT = 0
+BOX_COLOUR_B_MASK = 0xFF << 0
+BOX_COLOUR_G_SHIFT = 8
+BOX_COLOUR_G_MASK = 0xFF << 8
+BOX_COLOUR_R_SHIFT = 16
+BOX_COLOUR_R_MASK = 0xFF << 16
+
+BOX_SIZE_W_SHIFT = 0
+BOX_SIZE_W_MASK = 0xFFF << 0
+BOX_SIZE_H_SHIFT = 16
+BOX_SIZE_H_MASK = 0xFFF << 16
+BOX_SIZE_THICKNESS_SHIFT = 28
+BOX_SIZE_THICKNESS_MASK = 0x3 << 28     # thickness - 1
+
+#: Access kind of every register.
+ACCESS = {
+    "ID": "ro", "CONFIG": "ro", "CONTROL": "rw", "COMMAND": "wo", "STATUS": "ro",
+    "IRQ_STATUS": "w1c", "IRQ_ENABLE": "rw", "INIT_POS": "rw", "POSITION": "ro",
+    "FRAME_COUNT": "ro", "PEAK": "ro", "PSR": "ro", "PSR_THRESHOLD": "rw", "CYCLES": "ro",
+    "FLAGS": "w1c", "FRAME_SIZE": "ro", "ERR_TLAST": "ro", "ERR_SOF": "ro",
+    "GREY_WEIGHTS": "rw", "BOX_COLOUR": "rw", "BOX_SIZE": "rw",
+}
+
+#: Field names of every register, lowest bit first.
+FIELDS = {
+    "ID": ("id",),
+    "CONFIG": ("log2_win_w", "log2_win_h", "fft_width", "coef_width"),
+    "CONTROL": ("operate", "track", "update", "box_en"),
+    "COMMAND": ("capture_patch", "h_from_ps", "soft_reset", "start_at_init"),
+    "STATUS": ("busy", "patch_ready", "h_ready", "in_sync", "updated"),
+    "IRQ_STATUS": ("frame_done", "patch_done", "h_done"),
+    "IRQ_ENABLE": ("frame_done", "patch_done", "h_done"),
+    "INIT_POS": ("x", "y"),
+    "POSITION": ("x", "y"),
+    "FRAME_COUNT": ("count",),
+    "PEAK": ("value",),
+    "PSR": ("value",),
+    "PSR_THRESHOLD": ("value",),
+    "CYCLES": ("count",),
+    "FLAGS": ("fft_overflow", "cmul_overflow", "coef_saturated", "div_by_zero",
+              "pre_overflow", "overrun", "framing", "fft_framing"),
+    "FRAME_SIZE": ("width", "height"),
+    "ERR_TLAST": ("early", "late"),
+    "ERR_SOF": ("missing", "mid_frame"),
+    "GREY_WEIGHTS": ("r", "g", "b"),
+    "BOX_COLOUR": ("b", "g", "r"),
+    "BOX_SIZE": ("w", "h", "thickness"),
+}
+
+
+class Regs:
+    """Named access to the control registers over a 32-bit bus.
+
+    Parameters
+    ----------
+    bus : object
+        Anything with ``read32(addr) -> int`` and ``write32(addr, value,
+        strb=0xF)``, addresses relative to the register window.
+
+    ``write("CONTROL", ...)`` is a read-modify-write; ``write("FLAGS",
+    framing=1)`` clears FLAGS.framing only.
+
+    Examples
+    --------
+    >>> regs = Regs(bus)                               # doctest: +SKIP
+    >>> regs.write("INIT_POS", x=1920, y=1080)         # doctest: +SKIP
+    >>> regs.write("CONTROL", operate=1, track=1)      # doctest: +SKIP
+    >>> regs.write("FLAGS", framing=1)                 # doctest: +SKIP
+    >>> regs.field("POSITION", "x")                    # doctest: +SKIP
+    """
+
+    def __init__(self, bus):
+        for method in ("read32", "write32"):
+            if not callable(getattr(bus, method, None)):
+                raise TypeError(f"bus {bus!r} has no {method}() method")
+        self.bus = bus
+
+    @staticmethod
+    def offset(name):
+        """Byte offset of register ``name``."""
+        if name not in ACCESS:
+            raise KeyError(f"no register {name!r}")
+        return globals()[name]
+
+    @staticmethod
+    def locate(name, field):
+        """``(shift, mask)`` of ``field`` of register ``name``; mask in place."""
+        if name not in FIELDS:
+            raise KeyError(f"no register {name!r}")
+        if field not in FIELDS[name]:
+            raise KeyError(f"register {name} has no field {field!r} (fields: {FIELDS[name]})")
+        key = f"{name}_{field.upper()}"
+        return globals()[key + "_SHIFT"], globals()[key + "_MASK"]
+
+    def read(self, name):
+        """The 32-bit word of register ``name``."""
+        return int(self.bus.read32(self.offset(name)))
+
+    def field(self, name, field):
+        """The value of one field, read from the bus."""
+        shift, mask = self.locate(name, field)
+        return (self.read(name) & mask) >> shift
+
+    def fields(self, name):
+        """Every field of register ``name`` as a dict, from one read."""
+        word = self.read(name)
+        out = {}
+        for f in FIELDS[name]:
+            shift, mask = self.locate(name, f)
+            out[f] = (word & mask) >> shift
+        return out
+
+    def write(self, name, **fields):
+        """Write fields of register ``name``.
+
+        ``rw`` registers are read, modified and written back, so fields not
+        named keep their value. ``w1c`` and ``wo`` registers get exactly the
+        named fields (zeros elsewhere: clears / fires nothing else).
+
+        Raises
+        ------
+        KeyError
+            Unknown register or field.
+        ValueError
+            A read-only register, no fields, or a value that does not fit.
+        """
+        access = ACCESS.get(name)
+        if access is None:
+            raise KeyError(f"no register {name!r}")
+        if access == "ro":
+            raise ValueError(f"register {name} is read only")
+        if not fields:
+            raise ValueError(f"write({name!r}) names no field")
+        word = self.read(name) if access == "rw" else 0
+        for f, value in fields.items():
+            shift, mask = self.locate(name, f)
+            if not isinstance(value, int) or not 0 <= value <= mask >> shift:
+                width = bin(mask).count("1")
+                raise ValueError(f"{name}.{f}={value!r} does not fit {width} bits")
+            word = (word & ~mask) | (value << shift)
+        self.bus.write32(self.offset(name), word)
+        return word
+
+    def write_raw(self, name, word, strb=0xF):
+        """Write a whole word (no read-modify-write)."""
+        if not 0 <= word <= 0xFFFFFFFF:
+            raise ValueError(f"word {word!r} is not 32 bits")
+        self.bus.write32(self.offset(name), word, strb)

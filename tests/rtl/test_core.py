@@ -1,0 +1,195 @@
+"""Tracker core in the Amaranth simulator over several frame steps, every
+result bit-exact against the system model (FixedTracker): the filter
+derived from A/B written through the PS port, position, peak, PSR, A, B and
+Hc after each step, the patch, the PSR gate on and off."""
+
+import numpy as np
+import pytest
+from amaranth import Module
+from amaranth.sim import Simulator
+
+from rtl.core import TrackerCore
+from rtl.params import FixedParams
+from rtl.stream.grey_model import grey_model
+from sim.model import FixedTracker
+from sim.scenes import Scene, SceneConfig
+from sw_ps import layout
+from sw_ps.init import InitConfig
+
+P = FixedParams(win_w=16, win_h=16, psr_exclude=5)
+M32 = 0xFFFFFFFF
+
+
+def big_items(grey, px, py, p):
+    """The front end's big-window stream: in-frame pixels, raster order."""
+    fh, fw = grey.shape
+    bx, by = px - p.win_w, py - p.win_h
+    items = []
+    for r in range(p.big_h):
+        for c in range(p.big_w):
+            y, x = by + r, bx + c
+            if 0 <= x < fw and 0 <= y < fh:
+                items.append({"grey": int(grey[y, x]), "col": c, "row": r, "in_win": 0,
+                              "first": 0, "last": 0})
+    items[0]["first"] = 1
+    items[-1]["last"] = 1
+    return items
+
+
+class CoreBench:
+    def __init__(self, ctx, dut):
+        self.ctx, self.dut = ctx, dut
+
+    async def pulse(self, sig):
+        self.ctx.set(sig, 1)
+        await self.ctx.tick()
+        self.ctx.set(sig, 0)
+
+    async def coef_write(self, addr, word):
+        c, d = self.ctx, self.dut
+        c.set(d.bram_coef_addr, addr)
+        c.set(d.bram_coef_din, word)
+        c.set(d.bram_coef_we, 0xF)
+        c.set(d.bram_coef_en, 1)
+        await c.tick("coef")
+        c.set(d.bram_coef_en, 0)
+        c.set(d.bram_coef_we, 0)
+
+    async def coef_read(self, addr):
+        c, d = self.ctx, self.dut
+        c.set(d.bram_coef_addr, addr)
+        c.set(d.bram_coef_en, 1)
+        await c.tick("coef")
+        c.set(d.bram_coef_en, 0)
+        await c.tick("coef")
+        return c.get(d.bram_coef_dout)
+
+    async def patch_read(self, addr):
+        c, d = self.ctx, self.dut
+        c.set(d.bram_patch_addr, addr)
+        c.set(d.bram_patch_en, 1)
+        await c.tick("patch")
+        c.set(d.bram_patch_en, 0)
+        await c.tick("patch")
+        return c.get(d.bram_patch_dout)
+
+    async def wait(self, sig, limit=400000):
+        for _ in range(limit):
+            if self.ctx.get(sig):
+                return
+            await self.ctx.tick()
+        raise AssertionError(f"timeout waiting for {sig}")
+
+    async def stream_big(self, items):
+        c, d = self.ctx, self.dut
+        await self.pulse(d.sof)
+        for it in items:
+            c.set(d.big.valid, 1)
+            c.set(d.big.payload, it)
+            await c.tick()
+        c.set(d.big.valid, 0)
+        await self.pulse(d.big_done)
+
+    async def read_coefs(self, p):
+        vals = {}
+
+        async def rd(a):
+            return await self.coef_read(a)
+        return await _read_parts(rd, p)
+
+
+async def _read_parts(rd, p):
+    out = {}
+    for part in (layout.PART_A_RE, layout.PART_A_IM, layout.PART_B, layout.PART_H_RE,
+                 layout.PART_H_IM):
+        arr = np.empty((p.win_h, p.half_w), dtype=object)
+        for v in range(p.win_h):
+            for u in range(p.half_w):
+                base = layout.coef_address(u, v, part, 0, p)
+                val = (await rd(base)) | ((await rd(base + 4)) << 32)
+                arr[v, u] = val - (1 << 64) if val >> 63 else val
+        out[part] = arr
+    return out
+
+
+def same(a, b):
+    return [int(x) for x in np.asarray(a).flat] == [int(x) for x in np.asarray(b).flat]
+
+
+@pytest.mark.parametrize("gate", [0.0, 1000.0])
+def test_core_steps_against_model(gate):
+    scene = Scene(SceneConfig(name="core", width=160, height=96, frames=4, target_size=10,
+                              max_speed=2.0, seed=3, attributes=("turbidity",), strength=0.5))
+    frames = [scene.frame(k) for k in range(len(scene))]
+    model = FixedTracker(P, psr_threshold=gate, init_config=InitConfig(n_samples=4))
+    model.init(frames[0], scene.box(0))
+    x0, y0 = model.pos
+    dut = TrackerCore(P)
+    log = {"steps": []}
+
+    async def bench(ctx):
+        b = CoreBench(ctx, dut)
+        ctx.set(dut.frame_w, 160)
+        ctx.set(dut.frame_h, 96)
+        ctx.set(dut.in_sync, 1)
+        ctx.set(dut.init_x, x0)
+        ctx.set(dut.init_y, y0)
+        ctx.set(dut.psr_threshold, model.psr_threshold_q)
+        await b.pulse(dut.cmd_start_at_init)
+        # PATCH TO PS
+        await b.pulse(dut.cmd_capture_patch)
+        assert ctx.get(dut.capture)
+        await b.stream_big(big_items(grey_model(frames[0]), x0, y0, P))
+        await b.wait(dut.patch_ready)
+        words = [await b.patch_read(4 * i) for i in range((P.patch_w * P.patch_h + 3) // 4)]
+        log["patch"] = np.array(words, dtype="<u4").view(np.uint8)[:P.patch_w * P.patch_h]
+        # H FROM PS: the PS writes A and B, the PL derives Hc
+        for addr, word in layout.coef_words(model.a_re, model.a_im, model.b, P):
+            await b.coef_write(addr, word)
+        await b.pulse(dut.cmd_h_from_ps)
+        await b.wait(dut.h_ready)
+        log["init"] = await b.read_coefs(P)
+        # tracking
+        ctx.set(dut.operate, 1)
+        ctx.set(dut.track, 1)
+        ctx.set(dut.update, 1)
+        for k in range(1, len(frames)):
+            assert ctx.get(dut.capture)
+            px, py = ctx.get(dut.pos_x), ctx.get(dut.pos_y)
+            await b.stream_big(big_items(grey_model(frames[k]), px, py, P))
+            await b.wait(~dut.busy)
+            step = dict(pos=(ctx.get(dut.pos_x), ctx.get(dut.pos_y)), peak=ctx.get(dut.peak),
+                        psr=ctx.get(dut.psr), updated=ctx.get(dut.updated),
+                        cycles=ctx.get(dut.cycles))
+            step["coefs"] = await b.read_coefs(P)
+            log["steps"].append(step)
+
+    m = Module()
+    m.submodules.dut = dut
+    sim = Simulator(m)
+    sim.add_clock(1e-8)
+    sim.add_clock(1.3e-8, domain="coef")
+    sim.add_clock(1.7e-8, domain="patch")
+    sim.add_testbench(bench)
+    sim.run()
+
+    patch = model.patch(frames[0], x0, y0)
+    np.testing.assert_array_equal(log["patch"].reshape(P.patch_h, P.patch_w), patch)
+    init = log["init"]
+    assert same(init[layout.PART_H_RE], model.h_re) and same(init[layout.PART_H_IM], model.h_im)
+    assert same(init[layout.PART_B], model.b)
+    updated_any = skipped_any = False
+    for k, step in enumerate(log["steps"], start=1):
+        r = model.step(frames[k])
+        assert step["pos"] == (r.cx, r.cy), (k, step["pos"], (r.cx, r.cy))
+        assert step["peak"] == r.peak and step["psr"] == r.psr, k
+        assert step["updated"] == r.updated, k
+        c = step["coefs"]
+        assert same(c[layout.PART_A_RE], model.a_re) and same(c[layout.PART_A_IM], model.a_im)
+        assert same(c[layout.PART_B], model.b), k
+        assert same(c[layout.PART_H_RE], model.h_re) and same(c[layout.PART_H_IM], model.h_im)
+        updated_any |= r.updated
+        skipped_any |= not r.updated
+    # gate off: the paper's update on every frame; a gate above any PSR: none
+    assert updated_any == (gate == 0.0)
+    assert skipped_any == (gate > 0.0)

@@ -1,0 +1,103 @@
+"""Preprocessor in the Amaranth simulator, bit-exact against the model."""
+
+import numpy as np
+import pytest
+from amaranth.sim import Simulator
+
+from rtl.params import FixedParams
+from rtl.preproc import Preprocessor
+from rtl.preproc_model import preprocess
+
+
+def run(dut, wins, rng=None, idle=0.0, stall=0.0):
+    n = dut.params.n_pixels
+    items = [{"grey": int(w.flat[k]), "first": int(k == 0), "last": int(k == n - 1)}
+             for w in wins for _ in range(2) for k in range(n)]
+    out, gaps, cyc, t_last = [], [], [0], []
+
+    async def clock(ctx):
+        while True:
+            await ctx.tick()
+            cyc[0] += 1
+
+    async def src(ctx):
+        for it in items:
+            while rng is not None and idle and rng.random() < idle:
+                ctx.set(dut.i.valid, 0)
+                await ctx.tick()
+            ctx.set(dut.i.valid, 1)
+            ctx.set(dut.i.payload, it)
+            await ctx.tick().until(dut.i.ready)
+            if it["last"]:
+                t_last.append(cyc[0] - 1)
+        ctx.set(dut.i.valid, 0)
+
+    async def snk(ctx):
+        while len(out) < n * len(wins):
+            assert cyc[0] < 40 * len(items) + 5000, "stuck"
+            rdy = not (rng is not None and stall and rng.random() < stall)
+            ctx.set(dut.o.ready, int(rdy))
+            _, _, v, p = await ctx.tick().sample(dut.o.valid, dut.o.payload)
+            if v and rdy:
+                out.append((p.re, p.im, p.first, p.last))
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_process(clock)
+    sim.add_testbench(src)
+    sim.add_testbench(snk)
+    sim.run()
+    return out, t_last
+
+
+def check(dut, wins, out):
+    p = dut.params
+    n = p.n_pixels
+    for i, w in enumerate(wins):
+        x, _ = preprocess(w, p)
+        chunk = out[i * n:(i + 1) * n]
+        np.testing.assert_array_equal(np.array([c[0] for c in chunk]).reshape(x.shape), x)
+        assert all(c[1] == 0 for c in chunk)
+        assert [c[2] for c in chunk] == [int(k == 0) for k in range(n)]
+        assert [c[3] for c in chunk] == [int(k == n - 1) for k in range(n)]
+
+
+def windows(rng, h, w):
+    one = np.zeros((h, w), np.uint8)
+    one[h // 3, w // 2] = 255
+    return [rng.integers(0, 256, (h, w)).astype(np.uint8),
+            np.full((h, w), 200, np.uint8),                        # flat
+            (rng.integers(0, 2, (h, w)) * 255).astype(np.uint8),   # maximum contrast
+            one,                                                   # extreme |z|
+            np.clip(rng.normal(128, 3, (h, w)), 0, 255).astype(np.uint8)]  # low contrast
+
+
+def test_small_window_all_cases_with_gaps(rng):
+    p = FixedParams(win_w=16, win_h=8, psr_exclude=5)
+    dut = Preprocessor(p)
+    wins = windows(rng, 8, 16)
+    out, _ = run(dut, wins, rng, idle=0.2, stall=0.3)
+    check(dut, wins, out)
+
+
+def test_stats_cycles_between_passes(rng):
+    p = FixedParams(win_w=16, win_h=16, psr_exclude=5)
+    dut = Preprocessor(p)
+    wins = windows(rng, 16, 16)[:2]
+    out, t_last = run(dut, wins)
+    check(dut, wins, out)
+    n = p.n_pixels
+    # with no gaps, pass 2 ends n + stats_cycles after pass 1
+    assert t_last[1] - t_last[0] == n + dut.stats_cycles
+
+
+def test_default_64x64(rng):
+    dut = Preprocessor(FixedParams())
+    wins = [rng.integers(0, 256, (64, 64)).astype(np.uint8)]
+    out, _ = run(dut, wins)
+    check(dut, wins, out)
+
+
+def test_rejects_bad_params():
+    with pytest.raises(TypeError, match="FixedParams"):
+        Preprocessor({"win_w": 64})
