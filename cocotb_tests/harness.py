@@ -62,7 +62,8 @@ def emit_verilog(component, name, path, ports=None):
 
 
 def run_cocotb(*, sources, toplevel, module, simulator, build_name, params=None, testcase=None,
-               timing=False, extra_build_args=(), waves=False, seed=None, test_filter=None):
+               timing=False, extra_build_args=(), waves=False, seed=None, test_filter=None,
+               hdl_parameters=None):
     """Build and run one cocotb test module on one simulator.
 
     Parameters
@@ -94,7 +95,7 @@ def run_cocotb(*, sources, toplevel, module, simulator, build_name, params=None,
     if simulator == "verilator":
         env.update(verilator_env())
     os.environ.update({k: v for k, v in env.items() if k in ("VERILATOR_ROOT", "PATH", "MAKEFLAGS")})
-    build_dir = BUILD / build_name / simulator
+    build_dir = build_dir_for(build_name, simulator)
     runner = get_runner(simulator)
     build_args = list(extra_build_args)
     if simulator == "verilator":
@@ -106,7 +107,7 @@ def run_cocotb(*, sources, toplevel, module, simulator, build_name, params=None,
             build_args += ["--timing", "-CFLAGS", "-std=c++20 -fcoroutines"]
     runner.build(sources=[str(s) for s in sources], hdl_toplevel=toplevel,
                  build_dir=str(build_dir), build_args=build_args, waves=waves,
-                 timescale=("1ns", "1ps"), always=False)
+                 timescale=("1ns", "1ps"), always=False, parameters=hdl_parameters or {})
     extra_env = {"COCOTB_PARAMS": json.dumps(params or {}),
                  "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     results = runner.test(test_module=module, hdl_toplevel=toplevel, build_dir=str(build_dir),
@@ -116,6 +117,11 @@ def run_cocotb(*, sources, toplevel, module, simulator, build_name, params=None,
     assert n_tests > 0, f"no cocotb test ran in {module} on {simulator}"
     assert n_fail == 0, f"{n_fail} of {n_tests} cocotb tests failed in {module} on {simulator}"
     return results
+
+
+def build_dir_for(build_name, simulator):
+    """Where :func:`run_cocotb` builds and runs ``build_name`` on ``simulator``."""
+    return BUILD / build_name / simulator
 
 
 def cocotb_params():

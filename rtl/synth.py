@@ -48,10 +48,23 @@ def _fft2d_64():
     return FFT2D(64, 64, width=32, twiddle_width=18)
 
 
+def _core():
+    from rtl.core import TrackerCore
+    return TrackerCore()
+
+
+def _top():
+    from rtl.top import MosseTracker
+    return MosseTracker()
+
+
 #: name -> (factory, what it is)
 DESIGNS = {
     "fft1d_64": (_fft1d_64, "R2^2SDF 64-point core, 32-bit data, 18-bit twiddles"),
     "fft2d_64x64": (_fft2d_64, "2-D 64x64 transform: one shared 64-point core + working RAM"),
+    "tracker_core": (_core, "the tracker core: preprocessing, 2-D FFT, correlation, peak/PSR, "
+                            "update, A/B/Hc, patch BRAM"),
+    "mosse_tracker": (_top, "the whole PL design: video front end + core + AXI4-Lite registers"),
 }
 
 

@@ -58,6 +58,26 @@ def annotate(frame, pred_box, gt_box, scale=0.25, inset=256):
     return small
 
 
+def annotate_video(video_dir, scene, boxes, gif_path, scale=0.25):
+    """Mark the ground truth (green) and the tracker's box (red, thin) on the
+    downscaled output frames the RTL drew its own box on, and make a GIF."""
+    from PIL import Image
+    files = sorted(pathlib.Path(video_dir).glob("out_*.png"))
+    images = []
+    for f in files:
+        k = int(f.stem.split("_")[1])
+        img = cv2.cvtColor(cv2.imread(str(f)), cv2.COLOR_BGR2RGB)
+        for box, colour in ((scene.box(k), (0, 255, 0)), (boxes[k], (255, 0, 0))):
+            x, y, w, h = (v * scale for v in box)
+            cv2.rectangle(img, (int(x) - 2, int(y) - 2), (int(x + w) + 2, int(y + h) + 2), colour, 1)
+        cv2.putText(img, f"frame {k}", (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 1)
+        cv2.imwrite(str(f.with_name(f"annotated_{k:03d}.png")), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+        images.append(Image.fromarray(img))
+    if images:
+        images[0].save(gif_path, save_all=True, append_images=images[1:], duration=400, loop=0)
+    return len(images)
+
+
 def plot_trajectory(positions, gt, path, title):
     import matplotlib
     matplotlib.use("Agg")
@@ -118,7 +138,9 @@ def main(argv=None):
     from .scenes import DEFAULT_SEQUENCE, SUITE, get_scene
     ap = argparse.ArgumentParser(description="Run a synthetic sequence through the tracker.")
     ap.add_argument("--sequence", default=DEFAULT_SEQUENCE, help=f"one of {sorted(SUITE)}")
-    ap.add_argument("--frames", type=int, default=None, help="frames to run (default: 30)")
+    ap.add_argument("--frames", type=int, default=None,
+                    help="frames of the sequence to run: frame 0 initialises, the rest are "
+                         "tracked (default: 30 on the model, 9 on the RTL)")
     ap.add_argument("--backend", default="model", choices=BACKENDS)
     ap.add_argument("--out", default="build/sim")
     ap.add_argument("--width", type=int, default=None)
@@ -129,7 +151,7 @@ def main(argv=None):
         ap.error(f"--frames {a.frames}: need at least 2 (one to initialise, one to track)")
     over = {k: v for k, v in (("width", a.width), ("height", a.height)) if v is not None}
     scene = get_scene(a.sequence, **over)
-    frames = min(a.frames or 30, len(scene))
+    frames = min(a.frames or (30 if a.backend == "model" else 9), len(scene))
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -142,6 +164,7 @@ def main(argv=None):
         res = run_rtl(scene, frames, simulator=a.backend, out=out, progress=not a.no_progress)
         mismatches = res["mismatches"]
         cycles = res["cycles_per_frame"]
+        annotate_video(out / "video", scene, res["boxes"], out / "video.gif")
     wall = time.perf_counter() - t0
     gt = scene.boxes()[:frames]
     ev = evaluate(res["boxes"], gt, res["seconds"])

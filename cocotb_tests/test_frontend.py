@@ -1,0 +1,92 @@
+"""pytest entry: the video front end's emitted Verilog under Icarus and
+Verilator, one build per parameter set; the full 3840x2160 frame runs on
+Verilator only, in a build of its own so that it overlaps the others."""
+
+import os
+import re
+import shutil
+import subprocess
+from collections import Counter
+
+import pytest
+
+from cocotb_tests.harness import BUILD, emit_verilog, have_simulator, run_cocotb, verilator_env
+from rtl.stream.frontend import VideoFrontEnd
+
+CONFIGS = [
+    # lines of 200 and 320 pixels are >= 8W: the FIFO never back-pressures
+    dict(name="w16", max_width=512, max_height=200, win_w=16, win_h=16, seed=31,
+         sizes=[[64, 16], [200, 24], [320, 180]]),
+    # non-square window; 64-pixel lines are exactly 8W
+    dict(name="w8x16", max_width=256, max_height=64, win_w=8, win_h=16, seed=32,
+         sizes=[[64, 16], [200, 24], [128, 40]]),
+    # the 4K build: small frames are narrower than the big window (128x128),
+    # so the FIFO fills and back-pressures the video
+    dict(name="w64", max_width=4096, max_height=2160, win_w=64, win_h=64, seed=33,
+         sizes=[[64, 16], [200, 24], [256, 64]]),
+]
+
+
+def build(cfg, where, suffix=""):
+    """Emit the configuration's Verilog into ``build/cocotb/<name>/<where>/``
+    (one copy per simulator: parallel workers never write a file another
+    one is compiling)."""
+    core = VideoFrontEnd(max_width=cfg["max_width"], max_height=cfg["max_height"],
+                         win_w=cfg["win_w"], win_h=cfg["win_h"])
+    name = f"frontend_{cfg['name']}{suffix}"
+    params = dict(cfg, latency=core.latency, big_latency=core.big_latency,
+                  fifo_depth=core.fifo_depth)
+    src = emit_verilog(core, "frontend", BUILD / name / where / "frontend.v")
+    return name, src, params
+
+
+def run(cfg, sim, suffix="", **extra):
+    if not have_simulator(sim):
+        pytest.fail(f"simulator {sim} is not installed (.ci/run installs Icarus)")
+    name, src, params = build(cfg, sim, suffix)
+    params.update(extra, sim=sim)
+    try:
+        run_cocotb(sources=[src], toplevel="frontend", module="cocotb_tests.frontend_tb",
+                   simulator=sim, build_name=name, params=params)
+    except AssertionError as e:
+        raise AssertionError(f"{e} (seed {cfg['seed']}; the cocotb log names the failing "
+                             f"test and its derived seed)") from e
+
+
+def test_frontend_full_4k_frame():
+    run(CONFIGS[2], "verilator", suffix="_4k", full_4k=True, full_4k_only=True)
+
+
+@pytest.mark.parametrize("sim", ["icarus", "verilator"])
+@pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: c["name"])
+def test_frontend(cfg, sim):
+    run(cfg, sim)
+
+
+#: Warning kinds that Yosys' Verilog backend produces from any Amaranth design
+#: (the ones ``rtl/lint_waivers.vlt`` waives for ``make lint``): widths left to
+#: Verilog's context sizing, alias wires of views and unused carry bits, and
+#: one file holding every module. PROCASSINIT is gone once the initial values
+#: move into ``initial`` statements, as ``make lint`` does.
+BACKEND_WARNINGS = {"UNUSEDSIGNAL", "WIDTHEXPAND", "WIDTHTRUNC", "DECLFILENAME", "CASEINCOMPLETE"}
+
+
+@pytest.mark.parametrize("cfg", [CONFIGS[0], CONFIGS[2]], ids=lambda c: c["name"])
+def test_verilator_lint(cfg):
+    """``verilator --lint-only -Wall`` as ``make lint`` runs it: nothing beyond
+    the backend's kinds (no latch, multiple driver, combinational loop,
+    hidden name or timing warning)."""
+    from rtl.build import move_initialisers
+    if not have_simulator("verilator"):
+        pytest.fail("verilator is not installed")
+    _, src, _ = build(cfg, "lint")
+    lint_src = src.with_name("frontend_lint.v")
+    lint_src.write_text(move_initialisers(src.read_text()))
+    env = dict(os.environ, **verilator_env())
+    exe = shutil.which("verilator", path=env["PATH"])
+    r = subprocess.run([exe, "--lint-only", "-Wall", "-Wno-fatal", "--top-module", "frontend",
+                        str(lint_src)], capture_output=True, text=True, env=env)
+    kinds = Counter(re.findall(r"^%Warning-([A-Z0-9_]+):", r.stderr, flags=re.M))
+    assert not re.search(r"^%Error", r.stderr, flags=re.M), r.stderr[:2000]
+    assert set(kinds) <= BACKEND_WARNINGS, {k: v for k, v in kinds.items() if k not in BACKEND_WARNINGS}
+    assert r.returncode == 0

@@ -1,0 +1,174 @@
+"""``mosse_tracker``: the PL design of the ZCU104, front end + core +
+registers, with flat port names so that Vivado's IP packager infers every
+interface:
+
+* ``aclk``, ``aresetn`` (active low, synchronous);
+* ``s_axis_video_*`` / ``m_axis_video_*``: AXI4-Stream video, 4 ppc RGB888
+  (UG934 component order), ``tuser`` = start of frame, ``tlast`` = end of
+  line;
+* ``s_axi_ctrl_*``: AXI4-Lite control and status (``rtl/regmap.py``);
+* ``bram_patch_*`` (PATCH TO PS) and ``bram_coef_*`` (H FROM PS): Xilinx
+  ``BRAM_PORTB`` ports for AXI BRAM Controllers, each in its own clock
+  domain (``*_clk``);
+* ``irq``: level, high while any cause in ``IRQ_STATUS`` is set and enabled
+  in ``IRQ_ENABLE`` (write 1 to ``IRQ_STATUS`` to clear).
+
+After reset, with ``CONTROL.box_en`` clear, the output video is a bit-exact
+copy of the input.
+"""
+
+from amaranth import Cat, ClockDomain, Module, Signal
+from amaranth.hdl import ResetInserter
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+from .axil_regs import AxiLiteRegs, config_constants
+from .core import TrackerCore
+from .params import FixedParams
+from .regmap import ADDR_WIDTH
+from .stream.frontend import VideoFrontEnd
+
+__all__ = ["MosseTracker"]
+
+
+class MosseTracker(wiring.Component):
+    """The whole PL tracker.
+
+    Parameters
+    ----------
+    params : FixedParams
+    max_width, max_height : int
+        Largest frame the front end accepts (elaboration-time).
+    """
+
+    def __init__(self, params=None, *, max_width=4096, max_height=2160):
+        self.params = p = params or FixedParams()
+        if not isinstance(p, FixedParams):
+            raise TypeError(f"params must be FixedParams, got {type(p).__name__}")
+        self.frontend = VideoFrontEnd(max_width=max_width, max_height=max_height,
+                                      win_w=p.win_w, win_h=p.win_h)
+        self.core = TrackerCore(p)
+        self.regs = AxiLiteRegs(constants=config_constants(p))
+        sig = {
+            "aclk": In(1), "aresetn": In(1),
+            "s_axis_video_tdata": In(96), "s_axis_video_tvalid": In(1),
+            "s_axis_video_tready": Out(1), "s_axis_video_tuser": In(1),
+            "s_axis_video_tlast": In(1),
+            "m_axis_video_tdata": Out(96), "m_axis_video_tvalid": Out(1),
+            "m_axis_video_tready": In(1), "m_axis_video_tuser": Out(1),
+            "m_axis_video_tlast": Out(1),
+            "s_axi_ctrl_awaddr": In(ADDR_WIDTH), "s_axi_ctrl_awvalid": In(1),
+            "s_axi_ctrl_awready": Out(1),
+            "s_axi_ctrl_wdata": In(32), "s_axi_ctrl_wstrb": In(4), "s_axi_ctrl_wvalid": In(1),
+            "s_axi_ctrl_wready": Out(1),
+            "s_axi_ctrl_bresp": Out(2), "s_axi_ctrl_bvalid": Out(1), "s_axi_ctrl_bready": In(1),
+            "s_axi_ctrl_araddr": In(ADDR_WIDTH), "s_axi_ctrl_arvalid": In(1),
+            "s_axi_ctrl_arready": Out(1),
+            "s_axi_ctrl_rdata": Out(32), "s_axi_ctrl_rresp": Out(2), "s_axi_ctrl_rvalid": Out(1),
+            "s_axi_ctrl_rready": In(1),
+            "irq": Out(1),
+        }
+        for b, bits in (("patch", self.core.patch.address_bits), ("coef", self.core.coef.address_bits)):
+            sig.update({f"bram_{b}_addr": In(bits), f"bram_{b}_clk": In(1),
+                        f"bram_{b}_din": In(32), f"bram_{b}_dout": Out(32),
+                        f"bram_{b}_en": In(1), f"bram_{b}_we": In(4), f"bram_{b}_rst": In(1)})
+        super().__init__(sig)
+
+    def elaborate(self, platform):
+        m = Module()
+        m.domains.sync = sync = ClockDomain("sync", local=True)
+        m.domains.coef = coef = ClockDomain("coef", local=True, reset_less=True)
+        m.domains.patch = patch = ClockDomain("patch", local=True, reset_less=True)
+        m.d.comb += [sync.clk.eq(self.aclk), sync.rst.eq(~self.aresetn),
+                     coef.clk.eq(self.bram_coef_clk), patch.clk.eq(self.bram_patch_clk)]
+
+        regs = self.regs
+        soft = Signal()
+        m.d.comb += soft.eq(regs.command_soft_reset)
+        m.submodules.regs = regs
+        m.submodules.frontend = fe = ResetInserter({"sync": soft})(self.frontend)
+        m.submodules.core = core = ResetInserter({"sync": soft})(self.core)
+        fe, core = self.frontend, self.core
+
+        # -- video ---------------------------------------------------------------
+        for name in ("tdata", "tvalid", "tuser", "tlast"):
+            m.d.comb += getattr(fe, f"s_axis_video_{name}").eq(getattr(self, f"s_axis_video_{name}"))
+            m.d.comb += getattr(self, f"m_axis_video_{name}").eq(getattr(fe, f"m_axis_video_{name}"))
+        m.d.comb += [self.s_axis_video_tready.eq(fe.s_axis_video_tready),
+                     fe.m_axis_video_tready.eq(self.m_axis_video_tready)]
+
+        # -- AXI4-Lite -------------------------------------------------------------
+        for name in ("awaddr", "awvalid", "wdata", "wstrb", "wvalid", "bready", "araddr",
+                     "arvalid", "rready"):
+            m.d.comb += getattr(regs, f"s_axi_ctrl_{name}").eq(getattr(self, f"s_axi_ctrl_{name}"))
+        for name in ("awready", "wready", "bresp", "bvalid", "arready", "rdata", "rresp", "rvalid"):
+            m.d.comb += getattr(self, f"s_axi_ctrl_{name}").eq(getattr(regs, f"s_axi_ctrl_{name}"))
+
+        # -- BRAM ports --------------------------------------------------------------
+        for b in ("patch", "coef"):
+            for name in ("addr", "din", "en", "we", "rst"):
+                m.d.comb += getattr(core, f"bram_{b}_{name}").eq(getattr(self, f"bram_{b}_{name}"))
+            m.d.comb += getattr(self, f"bram_{b}_dout").eq(getattr(core, f"bram_{b}_dout"))
+
+        # -- front end <-> core ---------------------------------------------------------
+        wiring.connect(m, fe.big, core.big)
+        m.d.comb += [
+            core.big_done.eq(fe.big_done), core.big_abort.eq(fe.big_abort),
+            core.frame_w.eq(fe.frame_w), core.frame_h.eq(fe.frame_h),
+            core.sof.eq(fe.sof), core.in_sync.eq(fe.in_sync),
+            fe.capture.eq(core.capture), fe.pos_x.eq(core.pos_x), fe.pos_y.eq(core.pos_y),
+            fe.grey_wr.eq(regs.grey_weights_r), fe.grey_wg.eq(regs.grey_weights_g),
+            fe.grey_wb.eq(regs.grey_weights_b),
+            fe.box_en.eq(regs.control_box_en),
+            fe.box_x.eq(core.pos_x), fe.box_y.eq(core.pos_y),
+            fe.box_w.eq(regs.box_size_w), fe.box_h.eq(regs.box_size_h),
+            fe.box_thick.eq(regs.box_size_thickness),
+            fe.box_colour.eq(Cat(regs.box_colour_b, regs.box_colour_g, regs.box_colour_r)),
+            fe.clear_errors.eq(regs.flags_framing_clr),
+        ]
+
+        # -- registers <-> core -------------------------------------------------------
+        m.d.comb += [
+            core.operate.eq(regs.control_operate), core.track.eq(regs.control_track),
+            core.update.eq(regs.control_update),
+            core.cmd_capture_patch.eq(regs.command_capture_patch),
+            core.cmd_h_from_ps.eq(regs.command_h_from_ps),
+            core.cmd_start_at_init.eq(regs.command_start_at_init),
+            core.init_x.eq(regs.init_pos_x), core.init_y.eq(regs.init_pos_y),
+            core.psr_threshold.eq(regs.psr_threshold_value),
+            regs.status_busy.eq(core.busy), regs.status_patch_ready.eq(core.patch_ready),
+            regs.status_h_ready.eq(core.h_ready), regs.status_in_sync.eq(fe.in_sync),
+            regs.status_updated.eq(core.updated),
+            regs.position_x.eq(core.pos_x), regs.position_y.eq(core.pos_y),
+            regs.frame_count_count.eq(fe.frame_count),
+            regs.peak_value.eq(core.peak), regs.psr_value.eq(core.psr),
+            regs.cycles_count.eq(core.cycles),
+            regs.frame_size_width.eq(fe.frame_w), regs.frame_size_height.eq(fe.frame_h),
+            regs.err_tlast_early.eq(fe.err_early_tlast), regs.err_tlast_late.eq(fe.err_late_tlast),
+            regs.err_sof_missing.eq(fe.err_missing_sof), regs.err_sof_mid_frame.eq(fe.err_mid_sof),
+            regs.irq_status_frame_done_set.eq(core.ev_frame_done),
+            regs.irq_status_patch_done_set.eq(core.ev_patch_done),
+            regs.irq_status_h_done_set.eq(core.ev_h_done),
+            regs.flags_fft_overflow_set.eq(core.ev_fft_overflow),
+            regs.flags_cmul_overflow_set.eq(core.ev_cmul_overflow),
+            regs.flags_coef_saturated_set.eq(core.ev_coef_saturated),
+            regs.flags_div_by_zero_set.eq(core.ev_div_by_zero),
+            regs.flags_pre_overflow_set.eq(core.ev_pre_overflow),
+            regs.flags_overrun_set.eq(core.ev_overrun),
+            regs.flags_fft_framing_set.eq(core.ev_fft_framing),
+        ]
+        # a framing error counter that moves (other than being cleared to 0)
+        # sets FLAGS.framing
+        moved = []
+        for c in (fe.err_early_tlast, fe.err_late_tlast, fe.err_missing_sof, fe.err_mid_sof):
+            c_d = Signal(len(c))
+            m.d.sync += c_d.eq(c)
+            moved.append((c != c_d) & (c != 0))
+        m.d.comb += regs.flags_framing_set.eq(Cat(*moved).any())
+
+        irq_set = Cat(regs.irq_status_frame_done, regs.irq_status_patch_done,
+                      regs.irq_status_h_done)
+        irq_en = Cat(regs.irq_enable_frame_done, regs.irq_enable_patch_done,
+                     regs.irq_enable_h_done)
+        m.d.comb += self.irq.eq((irq_set & irq_en).any())
+        return m

@@ -1,0 +1,292 @@
+"""The whole video front end in the Amaranth simulator against the beat-level
+reference: random good and bad streams, latency, throughput, back-pressure."""
+
+import random
+from collections import Counter
+
+import numpy as np
+import pytest
+from amaranth.sim import Simulator
+
+from rtl.stream.frontend import ERROR_COUNTERS, VideoFrontEnd
+from rtl.stream.frontend_model import (CONTROL_FIELDS, FrontEndModel, default_controls,
+                                       flatten_lines, frame_lines)
+
+CTL_BITS = dict(grey_wr=8, grey_wg=8, grey_wb=8, pos_x=13, pos_y=12, capture=1, box_en=1,
+                box_x=13, box_y=12, box_w=12, box_h=12, box_thick=2, box_colour=24)
+
+
+def random_controls(prng, fw, fh, w, h):
+    return default_controls(
+        grey_wr=prng.randrange(256), grey_wg=prng.randrange(256), grey_wb=prng.randrange(256),
+        pos_x=prng.choice([prng.randrange(fw + 2 * w), prng.randrange(4), fw - 1 - prng.randrange(4), 8191]),
+        pos_y=prng.choice([prng.randrange(fh + 2 * h), 0, fh - 1, 4095]),
+        capture=int(prng.random() < 0.85), box_en=int(prng.random() < 0.7),
+        box_x=prng.randrange(fw + 8), box_y=prng.randrange(fh + 8), box_w=prng.randrange(2 * fw),
+        box_h=prng.randrange(2 * fh), box_thick=prng.randrange(4), box_colour=prng.randrange(1 << 24))
+
+
+def garbage_controls(prng):
+    return {k: prng.randrange(1 << b) for k, b in CTL_BITS.items()}
+
+
+def simulate(dut, beats, ctls, prng, *, idle=0.0, stall=0.0, big_stall=0.0, clear_at=None,
+             max_cycles=400000):
+    """Drive ``beats`` (word, tuser, tlast) into the front end; the controls
+    for the k-th ``tuser`` beat are ``ctls[k]`` while that beat is offered,
+    garbage at other times (they must be latched, not sampled). Returns the
+    output beats, the big pixels, pulse counts, status and the number of
+    clocks ``s_axis_video_tready`` was low while the source offered a beat."""
+    res = {"out": [], "big": [], "pulses": Counter(), "ready_low": 0, "status": {}, "t_in": [],
+           "t_out": [], "t_big": []}
+    st = {"done": False, "cycle": 0}
+
+    def set_ctl(ctx, c):
+        for k, v in c.items():
+            ctx.set(getattr(dut, k), v)
+
+    async def src(ctx):
+        k = 0
+        for i, (wd, u, l) in enumerate(beats):
+            while prng.random() < idle:
+                ctx.set(dut.s_axis_video_tvalid, 0)
+                if prng.random() < 0.2:
+                    set_ctl(ctx, garbage_controls(prng))
+                await ctx.tick()
+            if u:
+                set_ctl(ctx, ctls[k])
+                k += 1
+            elif prng.random() < 0.05:
+                set_ctl(ctx, garbage_controls(prng))
+            ctx.set(dut.s_axis_video_tvalid, 1)
+            ctx.set(dut.s_axis_video_tdata, wd)
+            ctx.set(dut.s_axis_video_tuser, u)
+            ctx.set(dut.s_axis_video_tlast, l)
+            ctx.set(dut.clear_errors, int(clear_at == i))
+            await ctx.tick().until(dut.s_axis_video_tready)
+            ctx.set(dut.clear_errors, 0)
+        ctx.set(dut.s_axis_video_tvalid, 0)
+        st["done"] = True
+
+    async def snk(ctx):
+        quiet = 0
+        while quiet < 8 * dut.fifo_depth + 40:
+            assert st["cycle"] < max_cycles, f"no progress after {max_cycles} clocks"
+            mr = int(prng.random() >= stall)
+            br = int(prng.random() >= big_stall)
+            ctx.set(dut.m_axis_video_tready, mr)
+            ctx.set(dut.big.ready, br)
+            (_, _, sv, sr, mv, md, mu, ml, bv, bp, sof, eof, bd, ba) = await ctx.tick().sample(
+                dut.s_axis_video_tvalid, dut.s_axis_video_tready,
+                dut.m_axis_video_tvalid, dut.m_axis_video_tdata, dut.m_axis_video_tuser,
+                dut.m_axis_video_tlast, dut.big.valid, dut.big.payload,
+                dut.sof, dut.eof, dut.big_done, dut.big_abort)
+            st["cycle"] += 1
+            if sv and not sr:
+                res["ready_low"] += 1
+            if sv and sr:
+                res["t_in"].append(st["cycle"])
+            if mv and mr:
+                res["out"].append((md, mu, ml))
+                res["t_out"].append(st["cycle"])
+            if bv and br:
+                res["big"].append(tuple(int(x) for x in (bp.grey, bp.col, bp.row, bp.in_win,
+                                                         bp.first, bp.last)))
+                res["t_big"].append(st["cycle"])
+            res["pulses"].update(sof=sof, eof=eof, done=bd, abort=ba)
+            quiet = quiet + 1 if st["done"] and not mv and not bv else 0
+        for name in ERROR_COUNTERS + ("frame_count", "frame_w", "frame_h", "in_sync"):
+            res["status"][name] = ctx.get(getattr(dut, name))
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(src)
+    sim.add_testbench(snk)
+    sim.run()
+    return res
+
+
+def check_against_model(dut, beats, ctls, res, clear_at=None):
+    model = FrontEndModel(dut.max_width, dut.max_height, dut.win_w, dut.win_h)
+    want = []
+    k = 0
+    for i, (wd, u, l) in enumerate(beats):
+        if clear_at == i:
+            model.clear_errors()
+        want.append((model.beat(wd, u, l, ctls[k] if u else None), u, l))
+        k += u
+    assert len(res["out"]) == len(want), "beats lost or duplicated"
+    for i, (g, e) in enumerate(zip(res["out"], want)):
+        assert g == e, f"output beat {i}: got {g[0]:024x}/{g[1]}/{g[2]}, want {e[0]:024x}/{e[1]}/{e[2]}"
+    exp_big = [tuple(int(x) for x in p) for p in model.delivered()]
+    assert res["big"] == exp_big, first_diff(res["big"], exp_big)
+    st = res["status"]
+    for name in ERROR_COUNTERS:
+        assert st[name] == model.errors[name[4:]], name
+    assert (st["frame_count"], st["frame_w"], st["frame_h"], st["in_sync"]) == \
+        (model.frame_count, model.frame_w, model.frame_h, int(model.in_sync))
+    p = res["pulses"]
+    assert (p["sof"], p["eof"], p["abort"]) == (model.sofs, model.eofs, model.aborts)
+    assert p["done"] == sum(x[5] for x in exp_big)
+    return model
+
+
+def first_diff(a, b):
+    for i, (x, y) in enumerate(zip(a, b)):
+        if x != y:
+            return f"big pixel {i}: got {x}, want {y} (of {len(a)} / {len(b)})"
+    return f"lengths {len(a)} / {len(b)}"
+
+
+def fuzz_stream(prng, w, h, max_wb, max_h, n_frames, sizes):
+    """Frames of a few sizes, some of them broken in every way the front end
+    must survive; returns beats and the controls of every start of frame."""
+    lines, ctls = [], []
+    fw, fh = sizes[0]
+    for _ in range(n_frames):
+        if prng.random() < 0.15:
+            fw, fh = prng.choice(sizes)
+        frame = np.array([[[prng.randrange(256) for _ in range(3)] for _ in range(fw)]
+                          for _ in range(fh)], dtype=np.uint8)
+        fl = frame_lines(frame)
+        kind = prng.choice(["good"] * 6 + ["early", "late", "long", "missing", "midline",
+                                           "midstart", "nosof"])
+        j = prng.randrange(1, fh) if fh > 1 else 0
+        if kind == "early" and j:
+            fl[j] = fl[j][:prng.randrange(1, len(fl[j]))]
+        elif kind == "late" and j:
+            fl[j] = fl[j] + [(prng.randrange(1 << 96), 0)] * prng.randrange(1, 4)
+        elif kind == "long":
+            fl[0] = fl[0] + [(prng.randrange(1 << 96), 0)] * (max_wb + 2 - len(fl[0]))
+        elif kind == "missing":
+            fl += [[(prng.randrange(1 << 96), 0)] * len(fl[0])] * prng.randrange(1, 3)
+        elif kind == "midline" and len(fl[j]) > 1:
+            b = prng.randrange(1, len(fl[j]))
+            fl[j][b] = (fl[j][b][0], 1)
+        elif kind == "midstart" and j:
+            fl = fl[:j]
+        elif kind == "nosof":
+            fl[0][0] = (fl[0][0][0], 0)
+        for line in fl:
+            for _, u in line:
+                if u:
+                    ctls.append(random_controls(prng, fw, fh, w, h))
+        lines += fl
+    lines.append([(0, 1), (0, 0)])   # a last start of frame completes a frame of unknown height
+    ctls.append(default_controls())
+    return flatten_lines(lines), ctls
+
+
+@pytest.mark.parametrize("w,h,max_w,max_h,sizes", [
+    (8, 8, 64, 24, [(32, 12), (64, 20), (24, 6)]),
+    (8, 16, 96, 40, [(64, 24), (96, 8)]),
+])
+def test_fuzz_against_reference(w, h, max_w, max_h, sizes, rng):
+    prng = random.Random(int(rng.integers(2 ** 32)))
+    dut = VideoFrontEnd(max_width=max_w, max_height=max_h, win_w=w, win_h=h)
+    beats, ctls = fuzz_stream(prng, w, h, max_w // 4, max_h, 14, sizes)
+    res = simulate(dut, beats, ctls, prng, idle=0.2, stall=0.25, big_stall=0.3)
+    model = check_against_model(dut, beats, ctls, res)
+    assert sum(model.errors.values()) > 0 and model.frame_count > 0 and len(res["big"]) > 0, \
+        "the stream must exercise errors, complete frames and captures"
+
+
+def good_frames(prng, fw, fh, n, w, h, positions):
+    lines, ctls = [], []
+    for k in range(n):
+        frame = np.array([[[prng.randrange(256) for _ in range(3)] for _ in range(fw)]
+                          for _ in range(fh)], dtype=np.uint8)
+        lines += frame_lines(frame)
+        c = random_controls(prng, fw, fh, w, h)
+        c.update(capture=1, pos_x=positions[k][0], pos_y=positions[k][1])
+        ctls.append(c)
+    lines.append([(0, 1), (0, 0)])
+    ctls.append(default_controls())
+    return flatten_lines(lines), ctls
+
+
+def test_latency_and_full_throughput(rng):
+    prng = random.Random(int(rng.integers(2 ** 32)))
+    w = h = 8
+    dut = VideoFrontEnd(max_width=128, max_height=32, win_w=w, win_h=h)
+    beats, ctls = good_frames(prng, 8 * w, 12, 2, w, h, [(w, h), (w + 1, h)])
+    res = simulate(dut, beats, ctls, prng)
+    check_against_model(dut, beats, ctls, res)
+    assert res["t_out"][0] - res["t_in"][0] == dut.latency
+    assert res["t_in"] == list(range(res["t_in"][0], res["t_in"][0] + len(beats)))
+    assert res["t_out"] == list(range(res["t_out"][0], res["t_out"][0] + len(beats)))
+    # first big pixel: the first beat of the frame is in the big window (origin 0, 0)
+    assert res["t_big"][0] - res["t_in"][0] == dut.big_latency
+    assert res["ready_low"] == 0
+
+
+@pytest.mark.parametrize("w,h", [(8, 8), (16, 8)])
+def test_lines_of_8w_never_stall_the_video(w, h, rng):
+    """Frame width 8W at 4 pixels a clock with no blanking at all: the FIFO
+    must absorb every big-window line at every alignment, so tready stays
+    high whenever the consumers are always ready."""
+    prng = random.Random(int(rng.integers(2 ** 32)))
+    fw, fh = 8 * w, 2 * h + 4
+    dut = VideoFrontEnd(max_width=fw, max_height=fh, win_w=w, win_h=h)
+    pos = [(w + a, h + 1) for a in range(4)] + [(fw - 1, fh - 1), (fw // 2 + 2, fh // 2)]
+    beats, ctls = good_frames(prng, fw, fh, len(pos), w, h, pos)
+    res = simulate(dut, beats, ctls, prng)
+    check_against_model(dut, beats, ctls, res)
+    assert res["ready_low"] == 0, f"s_axis_video_tready fell {res['ready_low']} times"
+
+
+def test_slow_big_consumer_back_pressures_video(rng):
+    """Lines shorter than 2W clocks and a slow big consumer: the FIFO fills,
+    tready falls, nothing is lost."""
+    prng = random.Random(int(rng.integers(2 ** 32)))
+    w = h = 16
+    dut = VideoFrontEnd(max_width=64, max_height=32, win_w=w, win_h=h)
+    beats, ctls = good_frames(prng, 32, 16, 3, w, h, [(16, 8), (3, 3), (30, 15)])
+    res = simulate(dut, beats, ctls, prng, big_stall=0.6)
+    check_against_model(dut, beats, ctls, res)
+    assert res["ready_low"] > 0
+
+
+def test_clear_errors_and_in_sync(rng):
+    prng = random.Random(int(rng.integers(2 ** 32)))
+    w = h = 8
+    dut = VideoFrontEnd(max_width=64, max_height=16, win_w=w, win_h=h)
+    good, gc = good_frames(prng, 32, 6, 2, w, h, [(4, 4), (30, 5)])
+    good = good[:-2]
+    # line 0 of 8 beats, then an early tlast on line 1
+    bad = [(1, 1, 0)] + [(k, 0, 0) for k in range(6)] + [(9, 0, 1), (5, 0, 0), (6, 0, 1)]
+    beats = good + bad + good
+    ctls = gc[:2] + [default_controls(capture=1, pos_x=8, pos_y=4)] + gc[:2] + [default_controls()]
+    beats += [(0, 1, 0), (0, 0, 1)]
+    clear_at = len(good) + len(bad) + 3
+    res = simulate(dut, beats, ctls, prng, clear_at=clear_at)
+    check_against_model(dut, beats, ctls, res, clear_at=clear_at)
+    assert res["status"]["err_early_tlast"] == 0 and res["status"]["in_sync"] == 1
+    res = simulate(dut, beats, ctls, prng)
+    check_against_model(dut, beats, ctls, res)
+    assert res["status"]["err_early_tlast"] == 1 and res["pulses"]["abort"] == 1
+
+
+@pytest.mark.parametrize("kw,exc,match", [
+    (dict(max_width=4094), ValueError, "max_width=4094"),
+    (dict(max_width=4), ValueError, "max_width=4"),
+    (dict(max_width=8192), ValueError, "max_width=8192"),
+    (dict(max_width=64.0), TypeError, "max_width=64.0"),
+    (dict(max_height=0), ValueError, "max_height=0"),
+    (dict(max_height=4096), ValueError, "max_height=4096"),
+    (dict(win_w=48), ValueError, "win_w=48"),
+    (dict(win_h=4), ValueError, "win_h=4"),
+    (dict(win_w=2048), ValueError, "win_w=2048"),
+    (dict(win_h="64"), TypeError, "win_h='64'"),
+    (dict(win_w=True), TypeError, "win_w=True"),
+])
+def test_bad_parameters(kw, exc, match):
+    with pytest.raises(exc, match=match):
+        VideoFrontEnd(**kw)
+
+
+def test_properties():
+    d = VideoFrontEnd()
+    assert d.fifo_depth == 2 * 64 // 4 + 2
+    assert d.latency == 4
+    assert all(hasattr(d, k) for k in CONTROL_FIELDS)

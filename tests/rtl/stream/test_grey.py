@@ -1,0 +1,72 @@
+"""Grey conversion of 4 lanes in the Amaranth simulator, bit-exact to grey_model."""
+
+import numpy as np
+import pytest
+from amaranth.sim import Simulator
+
+from rtl.stream.box_model import frame_to_beats
+from rtl.stream.grey import GreyLanes
+from rtl.stream.grey_model import grey_model
+
+
+def run(words, weights, ens):
+    """Feed one 96-bit word a clock with enable pattern ``ens``; returns the
+    grey words seen after each enabled clock, aligned to ``latency``."""
+    dut = GreyLanes(4)
+    outs = []
+
+    async def bench(ctx):
+        k = 0
+        fed = []
+        for en in ens:
+            if k < len(words):
+                ctx.set(dut.rgb, words[k])
+                ctx.set(dut.wr, weights[k][0])
+                ctx.set(dut.wg, weights[k][1])
+                ctx.set(dut.wb, weights[k][2])
+            ctx.set(dut.en, en)
+            await ctx.tick()
+            if en:
+                fed.append(k)
+                outs.append(ctx.get(dut.grey))
+                k += 1
+        return fed
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+    return outs
+
+
+def test_random_pixels_and_weights_with_enable_gaps(rng):
+    n = 300
+    rgb = rng.integers(0, 256, (n, 4, 3), dtype=np.uint8)
+    rgb[:8] = 255                                       # saturation with any weight sum > 256
+    rgb[8:12] = 0
+    weights = [tuple(int(v) for v in rng.integers(0, 256, 3)) for _ in range(n)]
+    weights[:4] = [(255, 255, 255), (77, 150, 29), (0, 0, 0), (86, 85, 86)]
+    words = [frame_to_beats(rgb[k][None])[0][0] for k in range(n)]
+    ens = [int(v) for v in rng.random(2 * n + 10) < 0.6] + [1] * (n + 4)
+    outs = run(words, weights, ens)
+    lat = GreyLanes().latency
+    for k in range(n):
+        want = grey_model(rgb[k], weights[k])
+        got = [(outs[k + lat - 1] >> (8 * p)) & 0xFF for p in range(4)]
+        assert got == [int(v) for v in want], f"word {k}: weights {weights[k]} rgb {rgb[k].tolist()}"
+    assert sum(sum(w) > 256 for w in weights) > n // 2, "the sample must exercise saturation"
+
+
+def test_weights_are_sampled_with_the_pixel():
+    """Changing the weights after a pixel entered must not alter its grey."""
+    rgb = np.array([[[200, 100, 50]] * 4], dtype=np.uint8)
+    word = frame_to_beats(rgb)[0][0]
+    outs = run([word, word, word], [(77, 150, 29), (0, 0, 0), (255, 255, 255)], [1, 1, 1, 1, 1])
+    want = [int(grey_model(rgb[0, :1], w)[0]) for w in [(77, 150, 29), (0, 0, 0), (255, 255, 255)]]
+    assert [outs[k + 1] & 0xFF for k in range(3)] == want
+
+
+@pytest.mark.parametrize("lanes", [0, 9, "4"])
+def test_bad_lanes(lanes):
+    with pytest.raises(ValueError, match="lanes"):
+        GreyLanes(lanes)

@@ -1,0 +1,152 @@
+"""The stream-side numpy models and the beat-level front-end reference."""
+
+import numpy as np
+import pytest
+
+from rtl.stream.box_model import (big_window_pixels, beats_to_frame, box_mask, draw_box,
+                                  frame_to_beats, pack_pixel, read_back_window, unpack_pixel)
+from rtl.stream.frontend_model import (FrontEndModel, default_controls, flatten_lines,
+                                       frame_lines)
+from rtl.stream.grey_model import grey_model
+from rtl.stream.window_model import clamp_position, extract_window
+
+
+def test_beat_words_follow_ug934(rng):
+    f = np.zeros((1, 4, 3), dtype=np.uint8)
+    f[0, 0] = (0x11, 0x22, 0x33)   # R, G, B of the leftmost pixel
+    f[0, 3] = (0xAA, 0xBB, 0xCC)
+    (word,), = frame_to_beats(f)
+    assert word & 0xFFFFFF == 0x113322          # G low, then B, then R
+    assert word >> 72 == 0xAACCBB
+    assert pack_pixel(0x11, 0x22, 0x33) == 0x113322
+    assert unpack_pixel(0x113322) == (0x11, 0x22, 0x33)
+    g = rng.integers(0, 256, (7, 20, 3), dtype=np.uint8)
+    np.testing.assert_array_equal(beats_to_frame(frame_to_beats(g)), g)
+    with pytest.raises(ValueError, match="multiple of 4"):
+        frame_to_beats(np.zeros((2, 6, 3), dtype=np.uint8))
+    with pytest.raises(TypeError):
+        frame_to_beats(np.zeros((2, 8, 3), dtype=np.int16))
+
+
+def test_box_outline_brute_force(rng):
+    fh, fw = 30, 44
+    for _ in range(200):
+        bx, by = int(rng.integers(-10, fw + 10)), int(rng.integers(-10, fh + 10))
+        bw, bh = int(rng.integers(0, 30)), int(rng.integers(0, 30))
+        t = int(rng.integers(1, 5))
+        m = box_mask(fw, fh, bx, by, bw, bh, t)
+        x0, y0 = bx - bw // 2, by - bh // 2
+        for y in range(fh):
+            for x in range(fw):
+                inside = x0 <= x < x0 + bw and y0 <= y < y0 + bh
+                d = min(x - x0, x0 + bw - 1 - x, y - y0, y0 + bh - 1 - y)
+                assert m[y, x] == (inside and d < t), (bx, by, bw, bh, t, x, y)
+    f = rng.integers(0, 256, (fh, fw, 3), dtype=np.uint8)
+    out = draw_box(f, 20, 15, 10, 8, 2, (1, 2, 3))
+    m = box_mask(fw, fh, 20, 15, 10, 8, 2)
+    assert (out[m] == (1, 2, 3)).all() and (out[~m] == f[~m]).all()
+    assert m.sum() == 10 * 8 - 6 * 4
+    with pytest.raises(ValueError, match="thick"):
+        draw_box(f, 1, 1, 4, 4, 0, (0, 0, 0))
+
+
+@pytest.mark.parametrize("w,h", [(8, 8), (16, 8)])
+def test_big_window_pixels_brute_force(w, h, rng):
+    fh, fw = 24, 40
+    grey = rng.integers(0, 256, (fh, fw), dtype=np.uint8)
+    for px, py in [(0, 0), (3, 5), (20, 12), (39, 23), (41, 2), (fw + w, 4), (100, 100), (6, 30)]:
+        got = big_window_pixels(grey, px, py, w, h)
+        want = [(y - (py - h), x - (px - w), grey[y, x],
+                 px - w // 2 <= x < px + w // 2 and py - h // 2 <= y < py + h // 2)
+                for y in range(py - h, py + h) for x in range(px - w, px + w)
+                if 0 <= x < fw and 0 <= y < fh]
+        assert [(int(r), int(c), int(g), bool(i)) for r, c, g, i in got] == \
+            [(r, c, int(g), bool(i)) for r, c, g, i in want]
+        # the clamped read-back at the capture's own centre is window_model's window
+        cx, cy = clamp_position(px, py, fw, fh)
+        cap = big_window_pixels(grey, cx, cy, w, h)
+        np.testing.assert_array_equal(read_back_window(cap, cx, cy, cx, cy, w, h, fw, fh),
+                                      extract_window(grey, cx, cy, w, h))
+        # and every window up to half a window away, as the core reads them
+        for dx, dy in [(-w // 2, 0), (w // 2, h // 2), (0, -h // 2)]:
+            qx, qy = clamp_position(cx + dx, cy + dy, fw, fh)
+            np.testing.assert_array_equal(read_back_window(cap, qx, qy, cx, cy, w, h, fw, fh),
+                                          extract_window(grey, qx, qy, w, h))
+
+
+def run_model(frames, ctls, model):
+    outs = []
+    k = 0
+    for f in frames:
+        for wd, u, l in flatten_lines(frame_lines(f)):
+            outs.append(model.beat(wd, u, l, ctls[k] if u else None))
+            k += u
+    return outs
+
+
+@pytest.mark.parametrize("w,h", [(8, 8), (16, 8)])
+def test_reference_agrees_with_numpy_models_on_good_frames(w, h, rng):
+    fh, fw = 20, 48
+    model = FrontEndModel(64, 32, w, h)
+    frames, ctls = [], []
+    for k in range(8):
+        frames.append(rng.integers(0, 256, (fh, fw, 3), dtype=np.uint8))
+        ctls.append(default_controls(
+            grey_wr=int(rng.integers(256)), grey_wg=int(rng.integers(256)), grey_wb=int(rng.integers(256)),
+            pos_x=int(rng.integers(0, fw + w)), pos_y=int(rng.integers(0, fh + h)), capture=1,
+            box_en=k % 2, box_x=int(rng.integers(-5, fw + 5)) % 8192, box_y=int(rng.integers(0, fh + 5)),
+            box_w=int(rng.integers(0, 30)), box_h=int(rng.integers(0, 20)), box_thick=int(rng.integers(4)),
+            box_colour=int(rng.integers(1 << 24))))
+    frames.append(np.zeros((1, fw, 3), dtype=np.uint8))   # the next start of frame
+    ctls.append(default_controls())
+    outs = run_model(frames, ctls, model)
+    nb = fw // 4
+    for k, (f, c) in enumerate(zip(frames[:-1], ctls)):
+        got = beats_to_frame([outs[(k * fh + y) * nb:(k * fh + y + 1) * nb] for y in range(fh)])
+        col = c["box_colour"]
+        want = draw_box(f, c["box_x"], c["box_y"], c["box_w"], c["box_h"], c["box_thick"] + 1,
+                        ((col >> 16) & 255, (col >> 8) & 255, col & 255)) if c["box_en"] else f
+        np.testing.assert_array_equal(got, want, err_msg=f"frame {k}")
+        grey = grey_model(f, (c["grey_wr"], c["grey_wg"], c["grey_wb"]))
+        ref = big_window_pixels(grey, c["pos_x"], c["pos_y"], w, h)
+        pix = [p for p, s in zip(model.pixels, model.pixel_sof) if s == k]
+        assert [(p[2], p[1], p[0], p[3]) for p in pix] == \
+            [(int(r["row"]), int(r["col"]), int(r["grey"]), bool(r["in_win"])) for r in ref]
+        if pix:
+            assert [p[4] for p in pix] == [True] + [False] * (len(pix) - 1)
+            assert [p[5] for p in pix] == [False] * (len(pix) - 1) + [True]
+    assert model.frame_count == 8 and (model.frame_w, model.frame_h) == (fw, fh)
+    assert model.errors == dict.fromkeys(model.errors, 0) and model.aborts == 0
+    assert not model.pending
+
+
+def test_reference_counts_each_error_kind():
+    m = FrontEndModel(64, 16, 8, 8)
+    c = default_controls(capture=1, pos_x=4, pos_y=4)
+    good = [[(0, 0)] * 4 for _ in range(3)]
+
+    def feed(lines, sof=True):
+        for k, (wd, u, l) in enumerate(flatten_lines(lines)):
+            m.beat(wd, int(sof and k == 0) or u, l, c)
+
+    feed(good)
+    feed(good)                                     # height known from here: 3
+    feed([[(0, 0)] * 4, [(0, 0)] * 3])             # early tlast
+    assert m.errors["early_tlast"] == 1 and not m.in_sync and m.aborts == 1
+    feed(good)
+    feed([[(0, 0)] * 4, [(0, 0)] * 5])             # late tlast
+    assert m.errors["late_tlast"] == 1
+    feed(good)
+    feed(good)
+    feed([[(0, 0)] * 4], sof=False)                # a fourth line: missing SOF
+    assert m.errors["missing_sof"] == 1
+    feed(good)
+    feed([[(0, 0)] * 4, [(0, 0), (0, 1), (0, 0), (0, 0)]])   # tuser mid-line
+    assert m.errors["mid_sof"] == 1 and m.in_sync
+    feed([[(0, 0)] * 17])                          # line 0 beyond max_width
+    assert m.errors["late_tlast"] == 2
+    # complete: 1st and 2nd good, the good before the late tlast, the pair
+    # before the missing SOF, the good before the mid-line SOF and the 3-beat
+    # frame that SOF started (completed by the next tuser)
+    assert m.frame_count == 7
+    assert (m.frame_w, m.frame_h) == (12, 1)
