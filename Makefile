@@ -43,6 +43,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	@mkdir -p build/bench
 	$(ENVVARS) $(PY) -m sim.fft_sqnr --json build/bench/fft_sqnr.json
+	$(ENVVARS) $(PY) -m sim.bench --out build/bench
 
 synth: $(STAMP)
 	$(ENVVARS) $(PY) -m rtl.synth --out build/synth

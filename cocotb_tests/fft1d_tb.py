@@ -62,21 +62,8 @@ async def latency_back_to_back(dut):
     rng = np.random.default_rng(P["seed"] + 1)
     re = rng.integers(-1000, 1000, (4, n))
     im = rng.integers(-1000, 1000, (4, n))
-    t_in, t_out = [], []
-    cycle = 0
     dut.m_axis_tready.value = 1
-
-    async def watch():
-        nonlocal cycle
-        while True:
-            await RisingEdge(dut.clk)
-            cycle += 1
-            if dut.s_axis_tvalid.value and dut.s_axis_tready.value:
-                t_in.append(cycle)
-            if dut.m_axis_tvalid.value and dut.m_axis_tready.value:
-                t_out.append(cycle)
-
-    cocotb.start_soon(watch())
+    t_in, t_out = tb.stamp_handshakes()
     await tb.run(re, im, False)
     assert t_out[0] - t_in[0] == P["latency"], (t_out[0] - t_in[0], P["latency"])
     assert t_in == list(range(t_in[0], t_in[0] + 4 * n))

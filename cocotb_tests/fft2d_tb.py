@@ -8,7 +8,6 @@ import random
 
 import cocotb
 import numpy as np
-from cocotb.triggers import RisingEdge
 
 from cocotb_tests.harness import cocotb_params
 from cocotb_tests.tbutil import FftTB, pauses
@@ -78,20 +77,7 @@ async def cycles_per_block(dut):
     n = P["w"] * P["h"]
     re = rng.integers(-1000, 1000, (2, n))
     im = rng.integers(-1000, 1000, (2, n))
-    t_in, t_out = [], []
-    cycle = 0
-
-    async def watch():
-        nonlocal cycle
-        while True:
-            await RisingEdge(dut.clk)
-            cycle += 1
-            if dut.s_axis_tvalid.value and dut.s_axis_tready.value:
-                t_in.append(cycle)
-            if dut.m_axis_tvalid.value and dut.m_axis_tready.value:
-                t_out.append(cycle)
-
-    cocotb.start_soon(watch())
+    t_in, t_out = tb.stamp_handshakes()
     await tb.run(re, im, False)
     assert t_out[0] - t_in[0] == P["latency"], (t_out[0] - t_in[0], P["latency"])
     assert t_in[n] - t_in[0] == P["block_period"], (t_in[n] - t_in[0], P["block_period"])

@@ -2,9 +2,14 @@
 
 cocotbext-axi drives ``s_axis_video`` and takes ``m_axis_video`` (one 96-bit
 beat is one "byte": ``byte_lanes=1``, ``tuser`` per beat); a small driver and
-monitor serve the ``big`` stream. The controls are driven from here and
-changed right after every start of frame is taken (the front end must have
-latched the previous values).
+monitor serve the ``big`` stream. The controls latched at the start of frame
+only (grey weights, box) are changed right after every start of frame is
+taken (the front end must have latched the previous values). ``pos_x``,
+``pos_y`` and ``capture``, which the front end takes up to the big window's
+top row, follow a schedule of beats instead: each frame's values are put on
+the inputs just before its start of frame, and a segment may change them at
+the start of any of its lines; the reference is fed the values the front end
+saw on every beat.
 
 Every output beat is compared with :class:`rtl.stream.frontend_model.FrontEndModel`
 (which also gives the counters and the big-window stream), and every good
@@ -31,7 +36,8 @@ from cocotb_tests.harness import cocotb_params
 from rtl.stream.box_model import (beats_to_frame, big_window_pixels, draw_box, frame_to_beats,
                                   read_back_window)
 from rtl.stream.frontend import ERROR_COUNTERS, big_layout
-from rtl.stream.frontend_model import FrontEndModel, default_controls, frame_lines
+from rtl.stream.frontend_model import (CONTROL_FIELDS, LINE_FIELDS, FrontEndModel,
+                                       default_controls, frame_lines, window_top)
 from rtl.stream.grey_model import grey_model
 from rtl.stream.window_model import clamp_position, extract_window
 
@@ -43,6 +49,13 @@ SIM = P.get("sim", "")
 FIELDS = {name: (f.offset, f.width) for name, f in big_layout(W, H)}
 CTL_BITS = dict(grey_wr=8, grey_wg=8, grey_wb=8, pos_x=13, pos_y=12, capture=1, box_en=1,
                 box_x=13, box_y=12, box_w=12, box_h=12, box_thick=2, box_colour=24)
+#: The controls latched at the start of frame only.
+SOF_FIELDS = tuple(k for k in CONTROL_FIELDS if k not in LINE_FIELDS)
+
+
+def line_part(c):
+    """The ``pos_x``, ``pos_y``, ``capture`` values of a control set."""
+    return {k: int(c[k]) for k in LINE_FIELDS}
 
 
 def decode_big(v):
@@ -78,10 +91,18 @@ def colour_rgb(c):
 
 class Segment:
     """Lines of one frame (good or broken) with the controls of its starts of
-    frame; ``good`` frames are checked against the numpy models."""
+    frame; ``good`` frames are checked against the numpy models.
 
-    def __init__(self, lines, ctls, frame=None):
+    ``changes`` maps a line number to new ``pos_x``/``pos_y``/``capture``
+    values, put on the inputs just before that line's first beat;
+    ``expect`` is the centre the capture must use and whether there is one
+    (``pos_x``, ``pos_y``, ``capture``), by default the start-of-frame ones.
+    """
+
+    def __init__(self, lines, ctls, frame=None, changes=None, expect=None):
         self.lines, self.ctls, self.frame = lines, ctls, frame
+        self.changes = changes or {}
+        self.expect = expect if expect is not None else (line_part(ctls[0]) if ctls else None)
 
 
 class TB:
@@ -99,6 +120,7 @@ class TB:
             x.log.setLevel(logging.WARNING)
         self.ctls = [default_controls()]
         self.n_sof = 0
+        self.seen = []
         self.big = []
         self.pulses = Counter()
         self.set_controls(default_controls())
@@ -123,17 +145,75 @@ class TB:
         await RisingEdge(self.dut.clk)
 
     async def _sof_watch(self):
-        """After each ``sof`` pulse, offer the controls of the next start of
-        frame (a run of back-to-back starts of frame is one pulse)."""
+        """After each ``sof`` pulse, offer the start-of-frame-only controls of
+        the next start of frame (a run of back-to-back starts of frame is one
+        pulse)."""
         while True:
             await FallingEdge(self.dut.sof)
             self.n_sof += 1
             sched = self.sched or self.ctls
             nxt = sched[self.n_sof] if self.n_sof < len(sched) else self.garbage()
-            self.set_controls(nxt)
+            self.set_controls({k: nxt[k] for k in SOF_FIELDS})
 
     def garbage(self):
-        return {k: self.prng.randrange(1 << b) for k, b in CTL_BITS.items()}
+        return {k: self.prng.randrange(1 << CTL_BITS[k]) for k in SOF_FIELDS}
+
+    # -- pos_x, pos_y, capture --
+
+    @staticmethod
+    def line_schedule(segments):
+        """``{n: values}``: the ``pos_x``/``pos_y``/``capture`` values to put
+        on the inputs once ``n`` beats have been taken, i.e. just before beat
+        ``n`` (each start of frame's own values, the segments' changes)."""
+        sched, cur, n = {}, None, 0
+        for s in segments:
+            k = 0
+            for y, line in enumerate(s.lines):
+                for j, (_, u) in enumerate(line):
+                    vals = None
+                    if u:
+                        vals = line_part(s.ctls[k])
+                        k += 1
+                    elif j == 0 and y in s.changes:
+                        vals = line_part(s.changes[y])
+                    if vals is not None and vals != cur:
+                        sched[n] = cur = vals
+                    n += 1
+        return sched
+
+    async def line_driver(self, sched, lines=None):
+        """Apply ``sched`` (see :meth:`line_schedule`) as the beats are taken
+        and record, per taken beat, the ``pos_x``/``pos_y``/``capture``
+        values it was taken with in ``self.seen``.
+
+        With ``lines`` (the lines sent) a reset is allowed: the source drops
+        the rest of the line it was sending, so the count moves on to the
+        next line's first beat."""
+        dut = self.dut
+        self.seen = []
+        if 0 in sched:
+            self.set_controls(sched[0])
+        starts = set(itertools.accumulate(map(len, lines or []), initial=0))
+        n = 0
+        in_rst = False
+        while True:
+            await RisingEdge(dut.clk)
+            if dut.rst.value:
+                if lines is not None and not in_rst and n not in starts:
+                    nxt = min(k for k in starts if k > n)
+                    due = [k for k in sched if n < k <= nxt]
+                    if due:
+                        self.set_controls(sched[max(due)])
+                    n = nxt
+                in_rst = True
+                continue
+            in_rst = False
+            if dut.s_axis_video_tvalid.value and dut.s_axis_video_tready.value:
+                self.seen.append({k: int(getattr(dut, k).value) for k in LINE_FIELDS})
+                n += 1
+                if n in sched:
+                    # written after the edge: beat n is taken with them
+                    self.set_controls(sched[n])
 
     # -- the big stream --
 
@@ -203,29 +283,39 @@ class TB:
         self.source.set_pause_generator(pauses(idle, self.prng))
         self.sink.set_pause_generator(pauses(bp, self.prng))
         mon = cocotb.start_soon(self.big_monitor(big))
+        drv = cocotb.start_soon(self.line_driver(self.line_schedule(segments)))
         await self.send(lines)
         await self.source.wait()
         await self.drain(len(lines), sum(len(l) for l in lines))
         mon.cancel()
+        drv.cancel()
         self.source.clear_pause_generator()
         self.sink.clear_pause_generator()
         out = self.out_lines()
-        model = self.check_model(lines, self.ctls, out)
+        model = self.check_model(lines, self.ctls, out, self.seen)
         self.checked = self.check_good(segments, out, model)
         return model
 
     # -- checks --
 
-    def check_model(self, lines, ctls, out):
-        """Bit-exact against the beat-level reference; returns the model."""
+    def check_model(self, lines, ctls, out, seen):
+        """Bit-exact against the beat-level reference, which is given the
+        ``pos_x``/``pos_y``/``capture`` values ``seen`` with every beat;
+        returns the model."""
         model = FrontEndModel(MAX_W, MAX_H, W, H)
-        k = 0
+        k = i = 0
         want = []
+        assert len(seen) == sum(map(len, lines)), self.msg(f"{len(seen)} beats seen")
         for line in lines:
             wl = []
             for j, (wd, u) in enumerate(line):
-                wl.append((model.beat(wd, u, int(j == len(line) - 1), ctls[k] if u else None), u))
+                if u:
+                    assert seen[i] == line_part(ctls[k]), \
+                        self.msg(f"start of frame {k} taken with {seen[i]}")
+                c = ctls[k] if u else seen[i]
+                wl.append((model.beat(wd, u, int(j == len(line) - 1), c), u))
                 k += u
+                i += 1
             want.append(wl)
         assert len(out) == len(want), self.msg(f"{len(out)} output lines for {len(want)} input lines")
         for i, (g, e) in enumerate(zip(out, want)):
@@ -262,10 +352,12 @@ class TB:
         line = sof = 0
         pix = np.array(self.big, dtype=object) if self.big else None
         owner = np.array(model.pixel_sof[:len(self.big)])
+        decided = {d["sof"]: d for d in model.captures}
         checked = 0
         for s in segments:
             if s.frame is not None:
                 c = s.ctls[0]
+                e = s.expect
                 f = s.frame
                 fh, fw = f.shape[:2]
                 got = beats_to_frame([[wd for wd, _ in l] for l in out[line:line + fh]])
@@ -277,16 +369,21 @@ class TB:
                     raise AssertionError(self.msg(f"frame at line {line}: {len(ys)} pixels "
                                                   f"differ, first at ({xs[0]}, {ys[0]})"))
                 grey = grey_model(f, (c["grey_wr"], c["grey_wg"], c["grey_wb"]))
-                ref = big_window_pixels(grey, c["pos_x"], c["pos_y"], W, H) if c["capture"] else []
+                ref = big_window_pixels(grey, e["pos_x"], e["pos_y"], W, H) if e["capture"] else []
+                if e["capture"] and window_top(e["pos_y"], H) < fh:
+                    d = decided.get(sof)
+                    assert d is not None and (d["pos_x"], d["pos_y"]) == (e["pos_x"], e["pos_y"]) \
+                        and d["line"] == window_top(e["pos_y"], H), \
+                        self.msg(f"frame at line {line}: capture decided as {d}, expected {e}")
                 cap = [tuple(p) for p in pix[owner == sof]] if pix is not None else []
                 want_cap = [(int(r["grey"]), int(r["col"]), int(r["row"]), int(r["in_win"]),
                              int(k == 0), int(k == len(ref) - 1)) for k, r in enumerate(ref)]
                 assert cap == want_cap, self.msg(f"capture of the frame at line {line} "
                                                  f"({len(cap)}/{len(want_cap)} pixels)")
                 if len(ref):
-                    cx, cy = clamp_position(c["pos_x"], c["pos_y"], fw, fh)
-                    if abs(cx - c["pos_x"]) <= W // 2 and abs(cy - c["pos_y"]) <= H // 2:
-                        win = read_back_window(ref, cx, cy, c["pos_x"], c["pos_y"], W, H, fw, fh)
+                    cx, cy = clamp_position(e["pos_x"], e["pos_y"], fw, fh)
+                    if abs(cx - e["pos_x"]) <= W // 2 and abs(cy - e["pos_y"]) <= H // 2:
+                        win = read_back_window(ref, cx, cy, e["pos_x"], e["pos_y"], W, H, fw, fh)
                         np.testing.assert_array_equal(win, extract_window(grey, cx, cy, W, H),
                                                       err_msg=self.msg("tracking window read-back"))
                 checked += 1
@@ -452,6 +549,52 @@ async def tvalid_gaps(dut):
     assert tb.checked == 3, tb.msg("frames checked")
 
 
+@cocotb.test(skip=P.get("full_4k_only", False))
+@cocotb.parametrize(timing=["none", "random"])
+async def position_taken_late(dut, timing):
+    """The tracker's result for a frame arrives after the next start of
+    frame: ``pos_y`` moves and ``capture`` rises partway through a frame.
+    Before the big window's top row (line 30, top row 40) the frame is
+    captured at the new position; after it (line 50, top row 40) that frame
+    is not captured and the next one is; once a capture is decided, later
+    changes do not move it."""
+    fw, fh = sizes()[0][0], 64
+    tb = TB(dut, SEED + 8000 + len(timing))
+    await tb.reset()
+
+    def seg(sof, changes, expect):
+        f = random_frame(tb.rng, fw, fh)
+        c = controls_for(tb.prng, fw, fh, sof[:2], sof[2])
+        return Segment(frame_lines(f), [c], frame=f, expect=expect,
+                       changes={y: dict(pos_x=v[0], pos_y=v[1], capture=v[2])
+                                for y, v in changes.items()})
+
+    def at(x, top, cap=1):
+        return (x, top + H, cap)      # centre whose window's top row is `top`
+
+    def want(v=None):
+        return dict(pos_x=v[0], pos_y=v[1], capture=v[2]) if v else dict.fromkeys(LINE_FIELDS, 0)
+
+    segs = [
+        # result ready at line 30, window top row 40: captured, new centre
+        seg(at(fw // 2, 44, 0), {30: at(fw // 4 + 1, 40)}, want(at(fw // 4 + 1, 40))),
+        # ready at line 50, top row 40 already passed without capture: none
+        seg(at(fw // 4 + 1, 40, 0), {50: at(3 * fw // 4, 42)}, want()),
+        # the next frame is captured with those values
+        seg(at(3 * fw // 4, 42), {}, want(at(3 * fw // 4, 42))),
+        # decided at top row 20: the changes at line 30 come too late to move it
+        seg(at(fw // 2 + 3, 20), {30: at(5, 40, 0), 35: at(fw - 2, 40)},
+            want(at(fw // 2 + 3, 20))),
+        tail_segment(fw),
+    ]
+    model = await tb.run(segs, *PATTERNS[timing])
+    assert tb.checked == 4 and model.frame_count == 4, tb.msg("frames checked")
+    assert [(d["sof"], d["line"]) for d in model.captures] == [(0, 40), (2, 42), (3, 20)], \
+        tb.msg(f"captures {model.captures}")
+    assert tb.pulses["done"] == 3 and tb.pulses["abort"] == 0, tb.msg(f"{tb.pulses}")
+    assert sum(model.errors.values()) == 0
+
+
 class FlatMonitor:
     """Every transfer of an AXI4-Stream port as (data, tuser, tlast), with
     ``None`` where a reset happened (transfers during reset do not count)."""
@@ -490,6 +633,7 @@ async def reset_mid_frame(dut):
     tb.ctls = [c for s in segs for c in s.ctls]
     tb.n_sof = 0
     tb.set_controls(tb.ctls[0])
+    drv = cocotb.start_soon(tb.line_driver(tb.line_schedule(segs), lines))
     s_mon = FlatMonitor(dut, "s_axis_video")
     m_mon = FlatMonitor(dut, "m_axis_video")
     tb.source.set_pause_generator(pauses("random", tb.prng))
@@ -512,15 +656,17 @@ async def reset_mid_frame(dut):
         last = len(m_mon.beats)
         await ClockCycles(dut.clk, 16 * P.get("fifo_depth", 40) + 200)
     mon.cancel()
+    drv.cancel()
     pre, post = split_at_reset(s_mon.beats)
+    assert len(tb.seen) == len(pre) + len(post), tb.msg("beats seen by the line driver")
     mpre, mpost = split_at_reset(m_mon.beats)
     bpre, bpost = split_at_reset(tb.big)
     # before the reset: a prefix of what went in, short of what was in flight
     model = FrontEndModel(MAX_W, MAX_H, W, H)
     n_sof = 0
     exp_pre = []
-    for wd, u, l in pre:
-        exp_pre.append((model.beat(wd, u, l, tb.ctls[n_sof] if u else None), u, l))
+    for i, (wd, u, l) in enumerate(pre):
+        exp_pre.append((model.beat(wd, u, l, tb.ctls[n_sof] if u else tb.seen[i]), u, l))
         n_sof += u
     assert mpre == exp_pre[:len(mpre)], tb.msg("output before the reset")
     assert len(exp_pre) - len(mpre) <= 6, tb.msg(f"{len(exp_pre) - len(mpre)} beats in flight")
@@ -534,7 +680,7 @@ async def reset_mid_frame(dut):
     k = next(i for i, l in enumerate(post_lines) if l[0][1])
     assert not any(u for l in post_lines[:k] for _, u in l)
     tb.big = bpost
-    model = tb.check_model(post_lines, tb.ctls[n_sof:], out_lines)
+    model = tb.check_model(post_lines, tb.ctls[n_sof:], out_lines, tb.seen[len(pre):])
     st = tb.status()
     assert st["frame_count"] == 2 and sum(st[n] for n in ERROR_COUNTERS) == 0, \
         tb.msg(f"after the reset: {st}")

@@ -74,6 +74,7 @@ class SystemTB:
         self.queued = Event()
         self.sent = []           # (index into queue, cycle when the file was handed over)
         self.irq_log = []        # (cycle, position) of every frame result
+        self.out_times = []      # (wall seconds, simulated clocks) at each output frame's end
 
     def push(self, frame):
         self.queue.append(frame)
@@ -89,6 +90,7 @@ class SystemTB:
         await ClockCycles(self.dut.aclk, 5)
         self.dut.aresetn.value = 1
         await ClockCycles(self.dut.aclk, 5)
+        self.t_reset = (time.perf_counter(), self.cycles())
 
     def cycles(self):
         return int(self.dut.cycles.value)
@@ -114,6 +116,7 @@ class SystemTB:
             await self.ps(False)
             while int(self.dut.frames_out.value) <= n:
                 await RisingEdge(self.dut.out_done)
+                self.out_times.append((time.perf_counter(), self.cycles()))
             await self.ps(True)
         h, w = self.queue[n].shape[:2]
         raw = (self.work / f"out_{n}.bin").read_bytes()
@@ -259,6 +262,9 @@ async def system_4k(dut):
                   frames=nframes, init=[x0, y0], steps=results, mismatches=mismatches,
                   box_errors=box_errors, stalls=stalls, sink_errors=sink_errors,
                   coef_mismatches=coef_mismatch,
+                  # frame 0 streams with Python asleep: the simulator's own speed
+                  stream_cycles_per_s=(tb.out_times[0][1] - tb.t_reset[1])
+                  / (tb.out_times[0][0] - tb.t_reset[0]),
                   sim_cycles=tb.cycles(), wall_s=time.perf_counter() - t_start)
     pathlib.Path(P["result"]).write_text(json.dumps(result, indent=1))
     assert mismatches == 0, f"{mismatches} frames differ from the model"

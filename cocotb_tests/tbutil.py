@@ -45,6 +45,25 @@ class FftTB:
         self.sink = AxiStreamSink(AxiStreamBus.from_prefix(dut, "m_axis"), dut.clk, dut.rst,
                                   byte_lanes=1)
 
+    def stamp_handshakes(self):
+        """Start recording the clock number of every input and output
+        handshake; returns the two lists, filled as the test runs."""
+        t_in, t_out = [], []
+
+        async def watch():
+            cycle = 0
+            dut = self.dut
+            while True:
+                await RisingEdge(dut.clk)
+                cycle += 1
+                if dut.s_axis_tvalid.value and dut.s_axis_tready.value:
+                    t_in.append(cycle)
+                if dut.m_axis_tvalid.value and dut.m_axis_tready.value:
+                    t_out.append(cycle)
+
+        cocotb.start_soon(watch())
+        return t_in, t_out
+
     async def reset(self):
         self.dut.rst.value = 1
         self.dut.clear.value = 0

@@ -146,7 +146,25 @@ def main(argv=None):
         print(f"  {name}: {res['lut']} LUT ({res['srl']} SRL), {res['ff']} FF, "
               f"{res['bram36']} BRAM36, {res['dsp']} DSP  [{res['seconds']} s]", flush=True)
     print(f"wrote {path}  (Yosys synth_xilinx -family xcup -nolutram; Yosys is not Vivado)")
+    if "mosse_tracker" in results:
+        print_table_ii(results["mosse_tracker"])
     return results
+
+
+#: The paper's Table II, MOSSE module (Vivado, post-place, XCZU7EV).
+PAPER_MOSSE = dict(lut=33453, ff=67394, bram36=86.5, dsp=182)
+
+
+def print_table_ii(ours):
+    """Our whole PL design beside the paper's MOSSE module."""
+    print()
+    print("Resources beside the paper's Table II (MOSSE module). The paper's figures are")
+    print("Vivado post-place; ours are Yosys synth_xilinx estimates (Yosys is not Vivado:")
+    print("no placement, different optimisations, small memories as flip-flops).")
+    print(f"{'':10s} {'paper':>10s} {'mosse4k':>10s} {'ratio':>8s}")
+    for k, name in (("lut", "LUT"), ("ff", "FF"), ("bram36", "BRAM36"), ("dsp", "DSP")):
+        p, o = PAPER_MOSSE[k], ours[k]
+        print(f"{name:10s} {p:>10} {o:>10} {o / p:8.2f}")
 
 
 if __name__ == "__main__":

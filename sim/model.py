@@ -2,7 +2,8 @@
 per-component models in ``rtl/`` (each the single source of truth of its
 function).
 
-Per frame, with ``(cx, cy)`` the position latched at start of frame:
+Per frame, with ``(cx, cy)`` the position the front end took for the frame
+(the tracker's last result, taken up to the line where the big window begins):
 
 1. grey of the window at ``(cx, cy)`` (clamped coordinates, ``rtl/stream``);
 2. preprocessing, 2-D FFT, ``P = F * Hc``, 2-D IFFT;

@@ -14,13 +14,20 @@ the skid buffer is full (``m_axis_video_tready`` low) or when a beat must go
 into a full FIFO (the ``big`` consumer is slow or lines are short). A stop
 shows as ``s_axis_video_tready`` low; nothing is ever dropped.
 
-Controls are latched at every accepted ``tuser`` beat and apply to that whole
-frame. The box drawn on frame ``k`` therefore shows whatever position the
-tracker had written before frame ``k`` began, i.e. its result for frame
-``k - 1``: one frame of latency.
+The grey weights and the box controls are latched at every accepted
+``tuser`` beat and apply to that whole frame: the box drawn on frame ``k``
+shows whatever position the tracker had written before frame ``k`` began,
+i.e. its result for frame ``k - 1`` (one frame of latency).
+
+``pos_x``, ``pos_y`` and ``capture`` are taken as late as possible instead:
+re-latched at the first beat of every line until the frame's capture is
+decided at the big window's first in-frame row (captured from there, or not
+at all). The tracker core then only has to finish frame ``k`` before frame
+``k + 1``'s window begins, not before its start of frame (``docs/stream.md``,
+"Controls and their latching").
 """
 
-from amaranth import Cat, Module, ResetSignal, Signal
+from amaranth import Cat, Module, Mux, ResetSignal, Signal
 from amaranth.lib import data, fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -70,11 +77,14 @@ class VideoFrontEnd(wiring.Component):
     m_axis_video_tready : In(1)
         Video output: the input with the box drawn, ``latency`` clocks later.
     grey_wr, grey_wg, grey_wb : In(8)
-    pos_x : In(13), pos_y : In(12)
-    capture, box_en : In(1)
-    box_x : In(13), box_y : In(12), box_w, box_h : In(12)
+    box_en : In(1), box_x : In(13), box_y : In(12), box_w, box_h : In(12)
     box_thick : In(2), box_colour : In(24)
         Controls, latched at each accepted start of frame.
+    pos_x : In(13), pos_y : In(12), capture : In(1)
+        Big-window centre and capture request, latched at the first beat of
+        every line of a frame until the frame's capture decision (at the
+        first line at or below ``max(pos_y - win_h, 0)``), then held until
+        the next start of frame.
     clear_errors : In(1)
     big : Out(stream.Signature(big_layout(win_w, win_h)))
         In-frame pixels of the big window, one a clock, raster order.
@@ -188,22 +198,37 @@ class VideoFrontEnd(wiring.Component):
         ]
         latch = accept & s.s_axis_video_tuser
 
-        # -- controls, latched for the frame; stage A sees them one clock
+        # -- controls latched for the frame; stage A sees them one clock
         #    after the start of frame is accepted, together with that beat --
-        pos_x = Signal(13)
-        pos_y = Signal(12)
         wr, wg, wb = Signal(8), Signal(8), Signal(8)
-        cap_l = Signal()
         with m.If(latch):
-            m.d.sync += [pos_x.eq(s.pos_x), pos_y.eq(s.pos_y), wr.eq(s.grey_wr), wg.eq(s.grey_wg),
-                         wb.eq(s.grey_wb), cap_l.eq(s.capture)]
+            m.d.sync += [wr.eq(s.grey_wr), wg.eq(s.grey_wg), wb.eq(s.grey_wb)]
         m.d.comb += [box.latch.eq(latch)] + [
             getattr(box, k).eq(getattr(s, k))
             for k in ("box_en", "box_x", "box_y", "box_w", "box_h", "box_thick", "box_colour")]
 
+        # -- position and capture, latched per line until the decision: the
+        #    tracker may deliver frame k's result up to frame k+1's window
+        #    top row, long after that frame's start. The decision is taken
+        #    on the accepted beat itself (not in stage A) so that it is
+        #    known for the very next beat, even with 1-beat lines. --
+        pos_x = Signal(13)
+        pos_y = Signal(12)
+        decided = Signal()     # this frame's capture is decided: pos fixed
+        relatch = Signal()
+        top = Signal(12)       # first in-frame row of the big window
+        start = Signal()       # the capture begins on this line
+        m.d.comb += [
+            relatch.eq(accept & tr.in_frame & (tr.xb == 0) & (s.s_axis_video_tuser | ~decided)),
+            top.eq(Mux(s.pos_y >= h, s.pos_y - h, 0)),
+            start.eq(relatch & s.capture & (tr.y == top)),
+        ]
+        with m.If(relatch):
+            m.d.sync += [pos_x.eq(s.pos_x), pos_y.eq(s.pos_y), decided.eq(tr.y >= top)]
+
         flags = data.StructLayout({
             "in_frame": 1, "sof": 1, "abort": 1, "close": 1, "h_known": 1, "last_line": 1,
-            "frame_end": 1, "cap": 1, "tuser": 1, "tlast": 1,
+            "frame_end": 1, "start": 1, "tuser": 1, "tlast": 1,
         })
 
         # -- stage A: the accepted beat and its position --
@@ -219,13 +244,9 @@ class VideoFrontEnd(wiring.Component):
                 a_xb.eq(tr.xb), a_y.eq(tr.y),
                 a_f.in_frame.eq(tr.in_frame), a_f.sof.eq(tr.sof), a_f.abort.eq(tr.abort),
                 a_f.close.eq(tr.close), a_f.h_known.eq(tr.h_known), a_f.last_line.eq(tr.last_line),
-                a_f.frame_end.eq(tr.frame_end),
-                a_f.cap.eq(s.capture),
+                a_f.frame_end.eq(tr.frame_end), a_f.start.eq(start),
                 a_f.tuser.eq(s.s_axis_video_tuser), a_f.tlast.eq(s.s_axis_video_tlast),
             ]
-            # capture enable of the beat's frame: new value on a start of frame
-            with m.If(~s.s_axis_video_tuser):
-                m.d.sync += a_f.cap.eq(cap_l)
             with m.If(~accept):
                 m.d.sync += a_f.eq(0)
 
@@ -260,7 +281,7 @@ class VideoFrontEnd(wiring.Component):
         live_new = Signal()
         started_new = Signal()
         m.d.comb += [
-            live_new.eq((b_f.sof & b_f.cap) | (~b_f.sof & live & ~b_f.abort)),
+            live_new.eq(b_f.start | (~b_f.sof & live & ~b_f.abort)),
             started_new.eq(~b_f.sof & started),
         ]
         lanes = Signal(PPC)

@@ -3,8 +3,10 @@
 The numpy models (:mod:`rtl.stream.box_model`, :mod:`rtl.stream.grey_model`,
 :mod:`rtl.stream.window_model`) say what a good frame becomes; this model adds
 the protocol: framing, the error counters, resynchronisation, the latching of
-the controls at each start of frame and the ``first``/``last`` framing of the
-big-window stream, for any sequence of beats, good or bad. It is the
+the controls (at each start of frame, and the late, per-line latching of the
+position and capture request up to the capture decision) and the
+``first``/``last`` framing of the big-window stream, for any sequence of
+beats, good or bad. It is the
 executable form of ``docs/stream.md``; the regressions compare the gateware
 against it beat by beat.
 
@@ -17,12 +19,15 @@ import numpy as np
 from .box_model import PPC, frame_to_beats, pack_pixel, unpack_pixel
 from .grey_model import grey_model
 
-__all__ = ["FrontEndModel", "CONTROL_FIELDS", "ERROR_NAMES", "default_controls", "frame_lines",
-           "flatten_lines"]
+__all__ = ["FrontEndModel", "CONTROL_FIELDS", "LINE_FIELDS", "ERROR_NAMES", "default_controls",
+           "frame_lines", "flatten_lines", "window_top"]
 
-#: Control inputs latched at every accepted start of frame.
+#: Control inputs, all latched at every accepted start of frame.
 CONTROL_FIELDS = ("grey_wr", "grey_wg", "grey_wb", "pos_x", "pos_y", "capture", "box_en",
                   "box_x", "box_y", "box_w", "box_h", "box_thick", "box_colour")
+#: The controls re-latched at the first beat of every line of a frame until
+#: its capture decision.
+LINE_FIELDS = ("pos_x", "pos_y", "capture")
 #: The error counters, as named on the component (``err_<name>``).
 ERROR_NAMES = ("early_tlast", "late_tlast", "missing_sof", "mid_sof")
 _ERR_MAX = (1 << 16) - 1
@@ -37,6 +42,12 @@ def default_controls(**kw):
         raise ValueError(f"unknown control(s) {unknown}; known: {list(c)}")
     c.update(kw)
     return c
+
+
+def window_top(pos_y, win_h):
+    """First in-frame row of the big window centred on row ``pos_y``: the
+    line at which a frame's capture is decided."""
+    return max(pos_y - win_h, 0)
 
 
 def frame_lines(frame, sof=True):
@@ -68,6 +79,13 @@ class FrontEndModel:
         Big-window stream: ``(grey, col, row, in_win, first, last)`` per pixel.
     pixel_sof : list of int
         Per pixel, the number of the start of frame (from 0) of its frame.
+    captures : list of dict
+        One per capture begun: ``sof`` (number of its start of frame),
+        ``line`` (where it was decided, its first row) and the decided
+        ``pos_x``, ``pos_y``.
+    decided : bool
+        The capture of the current frame is decided (the position is fixed
+        until the next start of frame).
     pending : bool
         The last pixel's ``last`` is not decided yet (the gateware holds such
         a pixel back until it is).
@@ -86,6 +104,7 @@ class FrontEndModel:
         self.win_w, self.win_h = win_w, win_h
         self.pixels = []
         self.pixel_sof = []     # per pixel: index of the start of frame of its capture
+        self.captures = []
         self.aborts = 0
         self.dones = 0
         self.errors = {k: 0 for k in ERROR_NAMES}
@@ -101,6 +120,7 @@ class FrontEndModel:
         self.h_known = False
         self.h_exp = 0
         self.ctl = default_controls()
+        self.decided = False
         self.live = self.started = self.pending = False
         self.errors = {k: 0 for k in ERROR_NAMES}
         self.frame_count = self.frame_w = self.frame_h = 0
@@ -119,8 +139,13 @@ class FrontEndModel:
     def beat(self, data, tuser, tlast, controls=None):
         """Process one accepted beat; returns the output beat's data.
 
-        ``controls`` (a dict with every name of :data:`CONTROL_FIELDS`) is
-        required on a ``tuser`` beat: the values latched for the new frame.
+        ``controls`` holds the control inputs as they are while the beat is
+        accepted. It is required on a ``tuser`` beat, with every name of
+        :data:`CONTROL_FIELDS`: the values latched for the new frame. On the
+        first beat of any other line of a frame whose capture is not decided
+        yet, its :data:`LINE_FIELDS` are latched (other names are ignored);
+        ``None`` there means they have not changed since they were last
+        latched. On any other beat it is ignored.
         """
         abort = close = in_frame = frame_end = False
         # one eof pulse a beat, even when a 1-line frame of 1-beat lines
@@ -182,9 +207,26 @@ class FrontEndModel:
 
         self.eofs += self._eof
 
+        # -- late latching of the position and the capture decision --
+        w, h = self.win_w, self.win_h
+        start = False
+        if tuser:
+            self.decided = False
+        if in_frame and xb == 0 and not self.decided:
+            if not tuser and controls is not None:
+                missing = [k for k in LINE_FIELDS if k not in controls]
+                if missing:
+                    raise ValueError(f"controls lack {missing}")
+                self.ctl.update({k: int(controls[k]) for k in LINE_FIELDS})
+            top = window_top(self.ctl["pos_y"], h)
+            start = y == top and bool(self.ctl["capture"])
+            self.decided = y >= top
+            if start:
+                self.captures.append(dict(sof=self.sofs - 1, line=y, pos_x=self.ctl["pos_x"],
+                                          pos_y=self.ctl["pos_y"]))
+
         # -- the big-window capture --
         c = self.ctl
-        w, h = self.win_w, self.win_h
         kill = abort and self.live
         if close and self.pending:
             last = self.pixels[-1]
@@ -194,10 +236,10 @@ class FrontEndModel:
         if kill:
             self.aborts += 1
             self.pending = False     # the held pixel leaves without last
-        if tuser:
-            self.live, self.started = bool(c["capture"]), False
-        elif abort:
+        if tuser or abort:
             self.live = False
+        if start:
+            self.live, self.started = True, False
         lanes = [PPC * xb + p for p in range(PPC)]
         pix = [unpack_pixel((data >> (24 * p)) & 0xFFFFFF) for p in range(PPC)]
         if in_frame and self.live and c["pos_y"] - h <= y < c["pos_y"] + h:

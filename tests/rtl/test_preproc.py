@@ -2,52 +2,21 @@
 
 import numpy as np
 import pytest
-from amaranth.sim import Simulator
 
 from rtl.params import FixedParams
 from rtl.preproc import Preprocessor
 from rtl.preproc_model import preprocess
 
 
-def run(dut, wins, rng=None, idle=0.0, stall=0.0):
+def run(sim, dut, wins, rng=None, idle=0.0, stall=0.0):
+    """Each window twice (statistics, then output); returns the outputs and
+    the clock of every window's last input pixel."""
     n = dut.params.n_pixels
     items = [{"grey": int(w.flat[k]), "first": int(k == 0), "last": int(k == n - 1)}
              for w in wins for _ in range(2) for k in range(n)]
-    out, gaps, cyc, t_last = [], [], [0], []
-
-    async def clock(ctx):
-        while True:
-            await ctx.tick()
-            cyc[0] += 1
-
-    async def src(ctx):
-        for it in items:
-            while rng is not None and idle and rng.random() < idle:
-                ctx.set(dut.i.valid, 0)
-                await ctx.tick()
-            ctx.set(dut.i.valid, 1)
-            ctx.set(dut.i.payload, it)
-            await ctx.tick().until(dut.i.ready)
-            if it["last"]:
-                t_last.append(cyc[0] - 1)
-        ctx.set(dut.i.valid, 0)
-
-    async def snk(ctx):
-        while len(out) < n * len(wins):
-            assert cyc[0] < 40 * len(items) + 5000, "stuck"
-            rdy = not (rng is not None and stall and rng.random() < stall)
-            ctx.set(dut.o.ready, int(rdy))
-            _, _, v, p = await ctx.tick().sample(dut.o.valid, dut.o.payload)
-            if v and rdy:
-                out.append((p.re, p.im, p.first, p.last))
-
-    sim = Simulator(dut)
-    sim.add_clock(1e-8)
-    sim.add_process(clock)
-    sim.add_testbench(src)
-    sim.add_testbench(snk)
-    sim.run()
-    return out, t_last
+    out, t_in, _ = sim(dut, items, rng=rng, idle=idle, stall=stall, n_out=n * len(wins),
+                       fields=("re", "im", "first", "last"))
+    return out, [t for t, it in zip(t_in, items) if it["last"]]
 
 
 def check(dut, wins, out):
@@ -72,29 +41,29 @@ def windows(rng, h, w):
             np.clip(rng.normal(128, 3, (h, w)), 0, 255).astype(np.uint8)]  # low contrast
 
 
-def test_small_window_all_cases_with_gaps(rng):
+def test_small_window_all_cases_with_gaps(rng, stream_sim):
     p = FixedParams(win_w=16, win_h=8, psr_exclude=5)
     dut = Preprocessor(p)
     wins = windows(rng, 8, 16)
-    out, _ = run(dut, wins, rng, idle=0.2, stall=0.3)
+    out, _ = run(stream_sim, dut, wins, rng, idle=0.2, stall=0.3)
     check(dut, wins, out)
 
 
-def test_stats_cycles_between_passes(rng):
+def test_stats_cycles_between_passes(rng, stream_sim):
     p = FixedParams(win_w=16, win_h=16, psr_exclude=5)
     dut = Preprocessor(p)
     wins = windows(rng, 16, 16)[:2]
-    out, t_last = run(dut, wins)
+    out, t_last = run(stream_sim, dut, wins)
     check(dut, wins, out)
     n = p.n_pixels
     # with no gaps, pass 2 ends n + stats_cycles after pass 1
     assert t_last[1] - t_last[0] == n + dut.stats_cycles
 
 
-def test_default_64x64(rng):
+def test_default_64x64(rng, stream_sim):
     dut = Preprocessor(FixedParams())
     wins = [rng.integers(0, 256, (64, 64)).astype(np.uint8)]
-    out, _ = run(dut, wins)
+    out, _ = run(stream_sim, dut, wins)
     check(dut, wins, out)
 
 

@@ -3,7 +3,6 @@ latency and block period as stated, gaps and back-pressure, aux reads."""
 
 import numpy as np
 import pytest
-from amaranth.sim import Simulator
 
 from rtl.fft.fft2d import FFT2D
 
@@ -14,47 +13,9 @@ def block_items(re, im, inverse):
              "first": int(k == 0), "last": int(k == w * h - 1)} for k in range(w * h)]
 
 
-def simulate(dut, blocks, rng=None, idle=0.0, stall=0.0, after=None):
+def simulate(sim, dut, blocks, **kw):
     items = [it for re, im, inv in blocks for it in block_items(re, im, inv)]
-    total = len(items)
-    out, t_in, t_out, cyc = [], [], [], [0]
-
-    async def clock(ctx):
-        while True:
-            await ctx.tick()
-            cyc[0] += 1
-
-    async def src(ctx):
-        for it in items:
-            while rng is not None and idle and rng.random() < idle:
-                ctx.set(dut.i.valid, 0)
-                await ctx.tick()
-            ctx.set(dut.i.valid, 1)
-            ctx.set(dut.i.payload, it)
-            await ctx.tick().until(dut.i.ready)
-            t_in.append(cyc[0] - 1)
-        ctx.set(dut.i.valid, 0)
-
-    async def snk(ctx):
-        while len(out) < total:
-            assert cyc[0] < 50 * total + 20000, f"{len(out)} of {total} outputs: stuck"
-            rdy = not (rng is not None and stall and rng.random() < stall)
-            ctx.set(dut.o.ready, int(rdy))
-            _, _, v, p = await ctx.tick().sample(dut.o.valid, dut.o.payload)
-            if v and rdy:
-                out.append((p.re, p.im, p.first, p.last, p.inverse))
-                t_out.append(cyc[0] - 1)
-        ctx.set(dut.o.ready, 0)
-        if after:
-            await after(ctx)
-
-    sim = Simulator(dut)
-    sim.add_clock(1e-8)
-    sim.add_process(clock)
-    sim.add_testbench(src)
-    sim.add_testbench(snk)
-    sim.run()
-    return out, t_in, t_out
+    return sim(dut, items, **kw)
 
 
 def check(dut, blocks, out):
@@ -76,11 +37,11 @@ def rand_blocks(rng, h, w, width, dirs):
 
 
 @pytest.mark.parametrize("shape", [(8, 8), (8, 16), (32, 8), (32, 32)])
-def test_back_to_back_latency_and_period(shape, rng):
+def test_back_to_back_latency_and_period(shape, rng, stream_sim):
     h, w = shape
     dut = FFT2D(w, h, width=20, twiddle_width=14)
     blocks = rand_blocks(rng, h, w, 20, [False, True])
-    out, t_in, t_out = simulate(dut, blocks)
+    out, t_in, t_out = simulate(stream_sim, dut, blocks)
     check(dut, blocks, out)
     n = w * h
     assert t_out[0] - t_in[0] == dut.latency
@@ -90,15 +51,15 @@ def test_back_to_back_latency_and_period(shape, rng):
 
 
 @pytest.mark.parametrize("shape", [(8, 8), (16, 8)])
-def test_gaps_and_backpressure(shape, rng):
+def test_gaps_and_backpressure(shape, rng, stream_sim):
     h, w = shape
     dut = FFT2D(w, h, width=18, twiddle_width=12, rounding="convergent")
     blocks = rand_blocks(rng, h, w, 18, [True, False, False])
-    out, _, _ = simulate(dut, blocks, rng, idle=0.3, stall=0.4)
+    out, _, _ = simulate(stream_sim, dut, blocks, rng=rng, idle=0.3, stall=0.4)
     check(dut, blocks, out)
 
 
-def test_aux_read_port_sees_result(rng):
+def test_aux_read_port_sees_result(rng, stream_sim):
     dut = FFT2D(8, 8, width=16, twiddle_width=12)
     blocks = rand_blocks(rng, 8, 8, 16, [False])
     seen = {}
@@ -113,7 +74,7 @@ def test_aux_read_port_sees_result(rng):
             await ctx.tick()
             ctx.set(dut.aux_en, 0)
             seen[addr] = ctx.get(dut.aux_data)
-    out, _, _ = simulate(dut, blocks, after=after)
+    out, _, _ = simulate(stream_sim, dut, blocks, after=after)
     check(dut, blocks, out)
     x, y, _ = dut.model(*blocks[0][:2])
     for addr, word in seen.items():

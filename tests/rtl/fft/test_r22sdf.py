@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from amaranth.sim import Simulator
 
 from rtl.fft.model import bitrev
 from rtl.fft.r22sdf import R22SDF
@@ -13,51 +12,6 @@ def items_for(re, im, inverse=False):
     return [{"re": int(re[t, k]), "im": int(im[t, k]), "inverse": int(inverse),
              "first": int(k == 0), "last": int(k == n - 1)}
             for t in range(re.shape[0]) for k in range(n)]
-
-
-def simulate(dut, items, rng=None, idle=0.0, stall=0.0, extra=(), max_cycles=200000):
-    """Drive ``items`` with random idle cycles, accept outputs with random
-    back-pressure; returns output beats and cycle stamps of inputs/outputs."""
-    out, t_in, t_out = [], [], []
-    total = len(items)
-    cycle = [0]
-
-    async def clock(ctx):
-        while True:
-            await ctx.tick()
-            cycle[0] += 1
-
-    async def src(ctx):
-        for it in items:
-            while rng is not None and idle and rng.random() < idle:
-                ctx.set(dut.i.valid, 0)
-                await ctx.tick()
-            ctx.set(dut.i.valid, 1)
-            ctx.set(dut.i.payload, it)
-            await ctx.tick().until(dut.i.ready)
-            t_in.append(cycle[0] - 1)
-        ctx.set(dut.i.valid, 0)
-
-    async def snk(ctx):
-        while len(out) < total:
-            assert cycle[0] < max_cycles, f"only {len(out)} of {total} outputs after {max_cycles} clocks"
-            rdy = not (rng is not None and stall and rng.random() < stall)
-            ctx.set(dut.o.ready, int(rdy))
-            _, _, v, p = await ctx.tick().sample(dut.o.valid, dut.o.payload)
-            if v and rdy:
-                out.append((p.re, p.im, p.first, p.last, p.inverse))
-                t_out.append(cycle[0] - 1)
-        ctx.set(dut.o.ready, 0)
-
-    sim = Simulator(dut)
-    sim.add_clock(1e-8)
-    sim.add_process(clock)
-    sim.add_testbench(src)
-    sim.add_testbench(snk)
-    for b in extra:
-        sim.add_testbench(b)
-    sim.run()
-    return out, t_in, t_out
 
 
 def check(dut, re, im, out, inverse=False):
@@ -75,27 +29,27 @@ def check(dut, re, im, out, inverse=False):
 
 @pytest.mark.parametrize("n", [8, 16, 32, 64])
 @pytest.mark.parametrize("inverse", [False, True])
-def test_random_with_gaps_and_backpressure(n, inverse, rng):
+def test_random_with_gaps_and_backpressure(n, inverse, rng, stream_sim):
     dut = R22SDF(n, width=18, twiddle_width=14, rounding="half_up")
     t = 3
     re = rng.integers(-2**17, 2**17, (t, n))
     im = rng.integers(-2**17, 2**17, (t, n))
-    out, _, _ = simulate(dut, items_for(re, im, inverse), rng, idle=0.3, stall=0.3)
+    out, _, _ = stream_sim(dut, items_for(re, im, inverse), rng=rng, idle=0.3, stall=0.3)
     check(dut, re, im, out, inverse)
     assert all(o[4] == int(inverse) for o in out)
 
 
 @pytest.mark.parametrize("rounding", ["trunc", "convergent"])
-def test_rounding_modes_and_schedule(rounding, rng):
+def test_rounding_modes_and_schedule(rounding, rng, stream_sim):
     n = 16
     dut = R22SDF(n, width=20, twiddle_width=12, rounding=rounding, scaling=(1, 0, 1, 0))
     re = rng.integers(-2**16, 2**16, (3, n))
     im = rng.integers(-2**16, 2**16, (3, n))
-    out, _, _ = simulate(dut, items_for(re, im), rng, idle=0.1, stall=0.1)
+    out, _, _ = stream_sim(dut, items_for(re, im), rng=rng, idle=0.1, stall=0.1)
     check(dut, re, im, out)
 
 
-def test_special_inputs_and_latency():
+def test_special_inputs_and_latency(stream_sim):
     """Impulse, DC, full scale, alternating sign, maximum magnitude,
     back to back with no gaps: output i leaves exactly latency clocks after
     input i once the stream runs."""
@@ -110,7 +64,7 @@ def test_special_inputs_and_latency():
     ]
     re = np.array(rows, dtype=np.int64)
     im = np.array([r[::-1] for r in rows], dtype=np.int64)
-    out, t_in, t_out = simulate(dut, items_for(re, im))
+    out, t_in, t_out = stream_sim(dut, items_for(re, im))
     check(dut, re, im, out)
     # back to back, no gaps: 1 sample per clock in, and the first output
     # exactly `latency` clocks after the first input
@@ -120,7 +74,7 @@ def test_special_inputs_and_latency():
     assert dut.latency == 63 + 6 + 2 * 3
 
 
-def test_overflow_sticky_and_clear():
+def test_overflow_sticky_and_clear(stream_sim):
     n, w = 16, 16
     dut = R22SDF(n, width=w, twiddle_width=16, scaling=(1,) * 4, rounding="trunc")
     m = (1 << (w - 1)) - 1
@@ -142,12 +96,12 @@ def test_overflow_sticky_and_clear():
         await ctx.tick()
         flags.append(ctx.get(dut.overflow))
 
-    out, _, _ = simulate(dut, items_for(re, im), extra=[watch])
+    out, _, _ = stream_sim(dut, items_for(re, im), extra=[watch])
     check(dut, re, im, out)
     assert flags == [1, 0]
 
 
-def test_framing_error_flagged(rng):
+def test_framing_error_flagged(rng, stream_sim):
     n = 8
     dut = R22SDF(n, width=16, twiddle_width=12)
     re = rng.integers(-100, 100, (2, n))
@@ -160,17 +114,17 @@ def test_framing_error_flagged(rng):
             await ctx.tick()
         flag.append(ctx.get(dut.framing_error))
 
-    out, _, _ = simulate(dut, items, extra=[watch])
+    out, _, _ = stream_sim(dut, items, extra=[watch])
     assert flag == [1]
     check(dut, re, re, out)  # the data path does not care
 
 
-def test_output_is_bit_reversed_order():
+def test_output_is_bit_reversed_order(stream_sim):
     n = 16
     dut = R22SDF(n, width=16, twiddle_width=14)
     re = np.zeros((1, n), dtype=np.int64)
     re[0, 1] = 16 * 100  # single tone: bin k = exp(-2 pi j k / 16) * 100
-    out, _, _ = simulate(dut, items_for(re, np.zeros_like(re)))
+    out, _, _ = stream_sim(dut, items_for(re, np.zeros_like(re)))
     nat = np.array([complex(o[0], o[1]) for o in out])[bitrev(n)]
     ref = np.fft.fft(re[0]) / n
     assert np.abs(nat - ref).max() < 2

@@ -1,5 +1,6 @@
 """The whole video front end in the Amaranth simulator against the beat-level
-reference: random good and bad streams, latency, throughput, back-pressure."""
+reference: random good and bad streams, latency, throughput, back-pressure,
+and the late latching of the position and capture request."""
 
 import random
 from collections import Counter
@@ -8,12 +9,17 @@ import numpy as np
 import pytest
 from amaranth.sim import Simulator
 
+from rtl.stream.box_model import big_window_pixels
 from rtl.stream.frontend import ERROR_COUNTERS, VideoFrontEnd
-from rtl.stream.frontend_model import (CONTROL_FIELDS, FrontEndModel, default_controls,
-                                       flatten_lines, frame_lines)
+from rtl.stream.frontend_model import (CONTROL_FIELDS, LINE_FIELDS, FrontEndModel,
+                                       default_controls, flatten_lines, frame_lines, window_top)
+from rtl.stream.grey_model import grey_model
 
 CTL_BITS = dict(grey_wr=8, grey_wg=8, grey_wb=8, pos_x=13, pos_y=12, capture=1, box_en=1,
                 box_x=13, box_y=12, box_w=12, box_h=12, box_thick=2, box_colour=24)
+#: Controls latched at the start of frame only: the harness may put garbage
+#: on them at any other time.
+SOF_BITS = {k: b for k, b in CTL_BITS.items() if k not in LINE_FIELDS}
 
 
 def random_controls(prng, fw, fh, w, h):
@@ -27,23 +33,47 @@ def random_controls(prng, fw, fh, w, h):
 
 
 def garbage_controls(prng):
-    return {k: prng.randrange(1 << b) for k, b in CTL_BITS.items()}
+    """Random values of the controls latched at the start of frame only."""
+    return {k: prng.randrange(1 << b) for k, b in SOF_BITS.items()}
+
+
+def random_moves(fw, fh, w, h):
+    """A generator of new ``pos_x``, ``pos_y``, ``capture`` values, as the
+    tracker core changes them at any time; half of them put the big window's
+    top row inside the frame, below line 0, where the decision waits for it."""
+    def move(prng):
+        c = random_controls(prng, fw, fh, w, h)
+        if prng.random() < 0.5:
+            c["pos_y"] = h + prng.randrange(fh)
+        return {k: c[k] for k in LINE_FIELDS}
+    return move
 
 
 def simulate(dut, beats, ctls, prng, *, idle=0.0, stall=0.0, big_stall=0.0, clear_at=None,
-             max_cycles=400000):
-    """Drive ``beats`` (word, tuser, tlast) into the front end; the controls
-    for the k-th ``tuser`` beat are ``ctls[k]`` while that beat is offered,
-    garbage at other times (they must be latched, not sampled). Returns the
-    output beats, the big pixels, pulse counts, status and the number of
-    clocks ``s_axis_video_tready`` was low while the source offered a beat."""
+             moves=None, churn=0.0, mover=None, max_cycles=400000):
+    """Drive ``beats`` (word, tuser, tlast) into the front end.
+
+    The controls for the k-th ``tuser`` beat are ``ctls[k]`` while that beat
+    is offered; the start-of-frame-only ones are garbage at other times (they
+    must be latched, not sampled). ``pos_x``, ``pos_y``, ``capture`` keep
+    their values, except that ``moves[i]`` (a dict of them) is applied when
+    beat ``i`` is offered, and with probability ``churn`` at each offered
+    beat or idle clock ``mover(prng)`` gives new ones. Returns the output
+    beats, the big pixels, pulse counts, status, the number of clocks
+    ``s_axis_video_tready`` was low while the source offered a beat, and
+    ``line_in``: per input beat, the ``pos_x``/``pos_y``/``capture`` values
+    on the inputs while it was offered (what the reference must see)."""
     res = {"out": [], "big": [], "pulses": Counter(), "ready_low": 0, "status": {}, "t_in": [],
-           "t_out": [], "t_big": []}
+           "t_out": [], "t_big": [], "line_in": []}
     st = {"done": False, "cycle": 0}
+    moves = moves or {}
+    cur = dict.fromkeys(LINE_FIELDS, 0)     # the inputs until the source first sets them
 
     def set_ctl(ctx, c):
         for k, v in c.items():
             ctx.set(getattr(dut, k), v)
+            if k in cur:
+                cur[k] = v
 
     async def src(ctx):
         k = 0
@@ -52,12 +82,20 @@ def simulate(dut, beats, ctls, prng, *, idle=0.0, stall=0.0, big_stall=0.0, clea
                 ctx.set(dut.s_axis_video_tvalid, 0)
                 if prng.random() < 0.2:
                     set_ctl(ctx, garbage_controls(prng))
+                if prng.random() < churn:
+                    set_ctl(ctx, mover(prng))
                 await ctx.tick()
             if u:
                 set_ctl(ctx, ctls[k])
                 k += 1
-            elif prng.random() < 0.05:
-                set_ctl(ctx, garbage_controls(prng))
+            else:
+                if prng.random() < 0.05:
+                    set_ctl(ctx, garbage_controls(prng))
+                if prng.random() < churn:
+                    set_ctl(ctx, mover(prng))
+                if i in moves:
+                    set_ctl(ctx, moves[i])
+            res["line_in"].append(dict(cur))
             ctx.set(dut.s_axis_video_tvalid, 1)
             ctx.set(dut.s_axis_video_tdata, wd)
             ctx.set(dut.s_axis_video_tuser, u)
@@ -113,7 +151,7 @@ def check_against_model(dut, beats, ctls, res, clear_at=None):
     for i, (wd, u, l) in enumerate(beats):
         if clear_at == i:
             model.clear_errors()
-        want.append((model.beat(wd, u, l, ctls[k] if u else None), u, l))
+        want.append((model.beat(wd, u, l, ctls[k] if u else res["line_in"][i]), u, l))
         k += u
     assert len(res["out"]) == len(want), "beats lost or duplicated"
     for i, (g, e) in enumerate(zip(res["out"], want)):
@@ -152,7 +190,7 @@ def fuzz_stream(prng, w, h, max_wb, max_h, n_frames, sizes):
         kind = prng.choice(["good"] * 6 + ["early", "late", "long", "missing", "midline",
                                            "midstart", "nosof"])
         j = prng.randrange(1, fh) if fh > 1 else 0
-        if kind == "early" and j:
+        if kind == "early" and j and len(fl[j]) > 1:
             fl[j] = fl[j][:prng.randrange(1, len(fl[j]))]
         elif kind == "late" and j:
             fl[j] = fl[j] + [(prng.randrange(1 << 96), 0)] * prng.randrange(1, 4)
@@ -178,17 +216,21 @@ def fuzz_stream(prng, w, h, max_wb, max_h, n_frames, sizes):
 
 
 @pytest.mark.parametrize("w,h,max_w,max_h,sizes", [
-    (8, 8, 64, 24, [(32, 12), (64, 20), (24, 6)]),
+    (8, 8, 64, 24, [(32, 12), (64, 20), (24, 6), (4, 18)]),
     (8, 16, 96, 40, [(64, 24), (96, 8)]),
 ])
 def test_fuzz_against_reference(w, h, max_w, max_h, sizes, rng):
     prng = random.Random(int(rng.integers(2 ** 32)))
     dut = VideoFrontEnd(max_width=max_w, max_height=max_h, win_w=w, win_h=h)
     beats, ctls = fuzz_stream(prng, w, h, max_w // 4, max_h, 14, sizes)
-    res = simulate(dut, beats, ctls, prng, idle=0.2, stall=0.25, big_stall=0.3)
+    fw, fh = max(sizes)
+    res = simulate(dut, beats, ctls, prng, idle=0.2, stall=0.25, big_stall=0.3, churn=0.03,
+                   mover=random_moves(fw, fh, w, h))
     model = check_against_model(dut, beats, ctls, res)
     assert sum(model.errors.values()) > 0 and model.frame_count > 0 and len(res["big"]) > 0, \
         "the stream must exercise errors, complete frames and captures"
+    # some captures were decided on a line after the start of frame
+    assert any(c["line"] > 0 for c in model.captures), "no capture began below line 0"
 
 
 def good_frames(prng, fw, fh, n, w, h, positions):
@@ -265,6 +307,91 @@ def test_clear_errors_and_in_sync(rng):
     res = simulate(dut, beats, ctls, prng)
     check_against_model(dut, beats, ctls, res)
     assert res["status"]["err_early_tlast"] == 1 and res["pulses"]["abort"] == 1
+
+
+def late_scenario(fw, h):
+    """Frames whose position and capture request change in mid-frame, as the
+    tracker core's do when its processing of the previous frame ends late:
+    per frame the values at the start of frame, the changes ``{line:
+    values}`` and the centre the capture must use (None: no capture). Row
+    numbers are for ``h = 8``, shifted with ``h``; 40 lines are enough."""
+    def v(px, py, cap):
+        return dict(pos_x=px, pos_y=py, capture=cap)
+    x1, x2, x3 = fw // 2, fw // 4 + 1, 3 * fw // 4 - 2
+    d = h - 8
+    return [
+        # raised before the top row (moved from 28 to 22): captured, new centre
+        (v(x1, 36 + d, 0), {10: v(x2, 30 + d, 1)}, (x2, 30 + d)),
+        # top row (22) reached without capture, raised afterwards: none ...
+        (v(x2, 30 + d, 0), {25: v(x3, 33 + d, 1)}, None),
+        # ... but in the next frame, with what is on the inputs at its start
+        (v(x3, 33 + d, 1), {}, (x3, 33 + d)),
+        # decided at row 4: changes after that do not move the capture
+        (v(x1, 12 + d, 1), {6: v(x3, 30 + d, 0), 9: v(x2, 20 + d, 1)}, (x1, 12 + d)),
+        # window from row 0: decided at the start of frame, as before
+        (v(x2, 4, 0), {1: v(x2, 4, 1)}, None),
+        # top row below the frame: waits; the new top row (12) is passed: none
+        (v(x1, 100 + d, 0), {20: v(x2, 20 + d, 1)}, None),
+        # raised on the very first beat of the top row: captured
+        (v(x1, 100 + d, 0), {12: v(x3, 20 + d, 1)}, (x3, 20 + d)),
+        # raised on the line after it: too late
+        (v(x1, 100 + d, 0), {13: v(x3, 20 + d, 1)}, None),
+    ]
+
+
+def late_stream(prng, fw, fh, w, h):
+    """Beats, start-of-frame controls, mid-frame moves (by beat index), the
+    frames and the expected capture centres of :func:`late_scenario`."""
+    lines, ctls, moves, frames, expect = [], [], {}, [], []
+    nb = fw // 4
+    for sof, changes, centre in late_scenario(fw, h):
+        frame = np.array([[[prng.randrange(256) for _ in range(3)] for _ in range(fw)]
+                          for _ in range(fh)], dtype=np.uint8)
+        c = random_controls(prng, fw, fh, w, h)
+        c.update(sof)
+        for y, vals in changes.items():
+            moves[(len(lines) + y) * nb] = vals
+        lines += frame_lines(frame)
+        ctls.append(c)
+        frames.append(frame)
+        expect.append(centre)
+    lines.append([(0, 1), (0, 0)])
+    ctls.append(default_controls())
+    return flatten_lines(lines), ctls, moves, frames, expect
+
+
+@pytest.mark.parametrize("fw,h,timing", [(64, 8, "none"), (64, 8, "random"), (4, 8, "none"),
+                                         (32, 16, "random")])
+def test_position_taken_late(fw, h, timing, rng):
+    """``pos_y``/``capture`` changing in mid-frame: before the big window's
+    top row they apply to this frame's capture, after it they wait for the
+    next frame; once decided the capture does not move. 4-pixel frames have
+    1-beat lines: the decision of one line must hold for the next beat."""
+    prng = random.Random(int(rng.integers(2 ** 32)))
+    w, fh = 8, 40 + (h - 8)
+    dut = VideoFrontEnd(max_width=64, max_height=fh, win_w=w, win_h=h)
+    beats, ctls, moves, frames, expect = late_stream(prng, fw, fh, w, h)
+    kw = dict(idle=0.2, stall=0.25, big_stall=0.3) if timing == "random" else {}
+    res = simulate(dut, beats, ctls, prng, moves=moves, **kw)
+    model = check_against_model(dut, beats, ctls, res)
+    got = {c["sof"]: (c["pos_x"], c["pos_y"]) for c in model.captures}
+    assert got == {k: e for k, e in enumerate(expect) if e is not None}, got
+    assert all(c["line"] == window_top(c["pos_y"], h) for c in model.captures)
+    for k, (f, c, e) in enumerate(zip(frames, ctls, expect)):
+        pix = [p for p, s in zip(model.pixels, model.pixel_sof) if s == k]
+        if e is None:
+            assert not pix, f"frame {k}: {len(pix)} pixels without a capture"
+            continue
+        grey = grey_model(f, (c["grey_wr"], c["grey_wg"], c["grey_wb"]))
+        ref = big_window_pixels(grey, e[0], e[1], w, h)
+        assert len(ref) > 0
+        assert [(p[0], p[1], p[2], p[3]) for p in pix] == \
+            [(int(r["grey"]), int(r["col"]), int(r["row"]), bool(r["in_win"])) for r in ref], \
+            f"frame {k}"
+        assert [p[4] for p in pix] == [True] + [False] * (len(pix) - 1)
+        assert [p[5] for p in pix] == [False] * (len(pix) - 1) + [True]
+    assert res["pulses"]["done"] == sum(e is not None for e in expect)
+    assert res["pulses"]["abort"] == 0 and model.frame_count == len(frames)
 
 
 @pytest.mark.parametrize("kw,exc,match", [

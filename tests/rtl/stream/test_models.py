@@ -6,7 +6,7 @@ import pytest
 from rtl.stream.box_model import (big_window_pixels, beats_to_frame, box_mask, draw_box,
                                   frame_to_beats, pack_pixel, read_back_window, unpack_pixel)
 from rtl.stream.frontend_model import (FrontEndModel, default_controls, flatten_lines,
-                                       frame_lines)
+                                       frame_lines, window_top)
 from rtl.stream.grey_model import grey_model
 from rtl.stream.window_model import clamp_position, extract_window
 
@@ -150,3 +150,43 @@ def test_reference_counts_each_error_kind():
     # frame that SOF started (completed by the next tuser)
     assert m.frame_count == 7
     assert (m.frame_w, m.frame_h) == (12, 1)
+
+
+def test_reference_takes_the_position_at_the_window_top():
+    """The decision rule: per line until decided, at the big window's first
+    in-frame row; ``None`` keeps the values last latched; the position is
+    fixed after the decision."""
+    h, fh = 8, 30
+    m = FrontEndModel(64, 32, 8, h)
+    assert window_top(3, h) == 0 and window_top(20, h) == 12
+
+    def frame(sof, per_line):
+        """One 16-pixel frame: ``sof`` controls, ``per_line[y]`` the line
+        values offered at line ``y`` (None: unchanged)."""
+        for y in range(fh):
+            for xb in range(4):
+                c = sof if (y, xb) == (0, 0) else (per_line.get(y) if xb == 0 else None)
+                m.beat(0, int((y, xb) == (0, 0)), int(xb == 3), c)
+            yield m.decided
+
+    def v(py, cap):
+        return dict(pos_x=8, pos_y=py, capture=cap)
+
+    # top row 12 at the start of frame, moved to 16 at line 5, capture raised
+    # at line 14: decided and captured at line 16
+    dec = list(frame(default_controls(**v(20, 0)), {5: v(24, 0), 14: v(24, 1)}))
+    assert dec.index(True) == 16 and m.captures[-1] == dict(sof=0, line=16, pos_x=8, pos_y=24)
+    # raised at line 13 for a top row of 12: decided without capture at 12,
+    # later changes ignored
+    n = len(m.captures)
+    dec = list(frame(default_controls(**v(20, 0)), {13: v(30, 1), 20: v(28, 1)}))
+    assert dec.index(True) == 12 and len(m.captures) == n
+    # window from row 0: decided at the start of frame
+    dec = list(frame(default_controls(**v(3, 1)), {1: v(20, 1)}))
+    assert all(dec) and m.captures[-1] == dict(sof=2, line=0, pos_x=8, pos_y=3)
+    # top row below the frame: never decided, no capture
+    n = len(m.captures)
+    dec = list(frame(default_controls(**v(fh + h, 1)), {}))
+    assert not any(dec) and len(m.captures) == n
+    with pytest.raises(ValueError, match="lack"):
+        m.beat(0, 1, 0, dict(pos_x=0))
