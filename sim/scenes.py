@@ -35,6 +35,11 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from .underwater import (LOWRES, ONE, SNOW_COLOUR, apply_colour_maps, colour_maps, depth_map,
+                         draw_particles, motion_blur, quantise_maps, snow_particles)
+from .underwater import fbm as _fbm
+from .underwater import line_kernel as _line_kernel
+
 __all__ = ["ATTRIBUTES", "SceneConfig", "Scene", "SUITE", "DEFAULT_SEQUENCE", "get_scene",
            "easy_suite", "write_otb", "main"]
 
@@ -55,8 +60,8 @@ _MARGIN = 100          # px the target keeps from the frame border (less on smal
 _SHAKE_PAD = 16        # px of extra seabed around the frame; bounds the shake
 _NOISE_TILE = 256      # period of the sensor-noise tile
 _NOISE_SIGMA = 2.0     # grey levels
-_LOWRES = 8            # down-sampling of the smooth layers (haze maps, caustics)
-_ONE = 128.0           # uint8 code of a gain of 1.0 in the T and caustic maps
+_LOWRES = LOWRES       # down-sampling of the smooth layers (haze maps, caustics)
+_ONE = ONE             # uint8 code of a gain of 1.0 in the T and caustic maps
 _REF_FRAMES = 150      # trajectory length the motion is designed over
 
 
@@ -188,54 +193,12 @@ def _rng(seed, *key):
     return np.random.default_rng([seed, *key])
 
 
-def _value_noise(rng, h, w, cell):
-    """Smooth noise in -0.5..0.5 with features of about ``cell`` pixels."""
-    gh, gw = h // cell + 3, w // cell + 3
-    g = rng.random((gh, gw), dtype=np.float32)
-    up = cv2.resize(g, (gw * cell, gh * cell), interpolation=cv2.INTER_CUBIC)
-    oy, ox = (int(v) for v in rng.integers(0, cell, 2))
-    return up[oy:oy + h, ox:ox + w] - np.float32(0.5)
-
-
-def _fbm(rng, h, w, cells, gain=0.6):
-    """Sum of value-noise octaves, amplitude ~ cell**gain, normalised to std 1."""
-    acc = np.zeros((h, w), np.float32)
-    for c in cells:
-        acc += np.float32(c ** gain) * _value_noise(rng, h, w, max(1, int(c)))
-    acc -= acc.mean()
-    acc /= max(float(acc.std()), 1e-6)
-    return acc
-
-
 def _smoothstep(e0, e1, x):
     """Hermite step from 0 at ``e0`` to 1 at ``e1`` (float32, new array)."""
     t = (x - np.float32(e0)) * np.float32(1 / (e1 - e0))
     np.minimum(t, 1, out=t)
     np.maximum(t, 0, out=t)
     return t * t * (3 - 2 * t)
-
-
-def _line_kernel(length, angle):
-    """Normalised motion-blur kernel: an anti-aliased line of ``length`` px.
-
-    Returns None for lengths under a pixel (no visible blur).
-    """
-    if not length > 1.0:
-        return None
-    r = int(math.ceil(length / 2)) + 1
-    k = np.zeros((2 * r + 1, 2 * r + 1), np.float32)
-    n = max(2, int(math.ceil(length * 4)))
-    s = np.linspace(-length / 2, length / 2, n)
-    x = r + s * math.cos(angle)
-    y = r + s * math.sin(angle)
-    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
-    fx, fy = x - x0, y - y0
-    # Bilinear splat keeps sub-pixel lengths and angles distinguishable.
-    np.add.at(k, (y0, x0), (1 - fx) * (1 - fy))
-    np.add.at(k, (y0, x0 + 1), fx * (1 - fy))
-    np.add.at(k, (y0 + 1, x0), (1 - fx) * fy)
-    np.add.at(k, (y0 + 1, x0 + 1), fx * fy)
-    return k / k.sum()
 
 
 def _check_index(k, n):
@@ -583,32 +546,10 @@ class Scene:
         if st == 0 or not (turb or cast or lowc):
             return
         rng = _rng(cfg.seed, _STATIC, _S_HAZE)
-        green = cfg.water == "green"
-        # Depth (m): the seabed recedes toward the top of the frame.
-        y = (np.arange(hl, dtype=np.float32)[:, None] + 0.5) / hl
-        d = 1.5 + 4.5 * (1 - y) ** 1.3 * (1 + 0.15 * _fbm(rng, hl, wl, [max(2, wl // 6)]))
-        d = np.broadcast_to(d, (hl, wl))
-        t = np.ones((hl, wl, 3), np.float32)
-        back = np.zeros(3, np.float32)
-        if turb:
-            beta = st * np.array([0.24, 0.10, 0.07], np.float32)      # red absorbed most
-            t = np.exp(-d[..., None] * beta).astype(np.float32)
-            back = np.array([70, 128, 112] if green else [45, 100, 140], np.float32)
-        g = np.ones(3, np.float32)
-        if cast:
-            g0 = np.array([0.72, 1.04, 0.88] if green else [0.68, 0.92, 1.1], np.float32)
-            g = np.clip(1 + st * (g0 - 1), 0.05, 1.9)
-        c = float(np.clip(1 - 0.4 * st, 0.15, 1)) if lowc else 1.0
-        T = t * g
-        K = back * (1 - t) * g
-        if lowc:
-            small = cv2.resize(self._bg, (wl, hl), interpolation=cv2.INTER_AREA).astype(np.float32)
-            m = (small * T + K).reshape(-1, 3).mean(0)
-            T, K = T * c, K * c + m * (1 - c)
-        T8 = np.clip(np.round(T * _ONE), 0, 255).astype(np.uint8)
-        K8 = np.clip(np.round(K), 0, 255).astype(np.uint8)
-        self._T = cv2.resize(T8, (W, H), interpolation=cv2.INTER_LINEAR)
-        self._K = cv2.resize(K8, (W, H), interpolation=cv2.INTER_LINEAR)
+        # Shared with the underwater-ize transform of real video (sim/underwater.py).
+        d = depth_map(rng, hl, wl)
+        T, K = colour_maps(d, st, cfg.water, turb, cast, lowc, reference=self._bg)
+        self._T, self._K = quantise_maps(T, K, W, H)
 
     def _build_noise(self):
         rng = _rng(self.config.seed, _STATIC, _S_NOISE)
@@ -734,29 +675,22 @@ class Scene:
         self._snow_dom = np.array([W + 2 * p, H + 2 * p])
         self._snow_pad = p
 
-        def particles(rng, m):
-            return dict(vel=np.column_stack([rng.normal(0, 0.3, m), rng.uniform(0.2, 1.0, m)]),
-                        wob_a=rng.uniform(0.5, 2.5, (m, 2)), wob_p=rng.uniform(40, 120, (m, 2)),
-                        wob_ph=rng.uniform(0, 2 * np.pi, (m, 2)),
-                        sigma=0.6 + 1.9 * rng.random(m) ** 3,
-                        alpha=rng.uniform(0.3, 0.85, m) * min(1, 0.4 + st))
-
         # Free particles fill the frame and wrap around its (padded) domain.
         rng = _rng(cfg.seed, _STATIC, _S_SNOW)
         count = int(round(350 * st * W * H / 1e6))
-        free = particles(rng, count)
+        free = snow_particles(rng, count, st)
         free["pos0"] = rng.uniform(0, 1, (count, 2)) * self._snow_dom - p
         # Near-target particles: one beside the target's path every few
         # frames, then drifting like the rest, so a few are always close by.
         rng = _rng(cfg.seed, _STATIC, _S_SNOW, 1)
         n_near = int(math.ceil(n / 8 * min(1.0, st + 0.25))) if st > 0 else 0
         kk = np.linspace(0, n - 1, n_near)
-        near = particles(rng, n_near)
+        near = snow_particles(rng, n_near, st)
         near["pos0"] = self._path_ref[np.round(kk).astype(int)] \
             + rng.uniform(-1.5, 1.5, (n_near, 2)) * cfg.target_size - near["vel"] * kk[:, None]
         self._snow = {key: np.concatenate([free[key], near[key]]) for key in free}
         self._snow["wrap"] = np.r_[np.ones(count, bool), np.zeros(n_near, bool)]
-        self._snow["colour"] = np.array([214, 230, 236], np.float32)
+        self._snow["colour"] = np.array(SNOW_COLOUR, np.float32)
 
     def _build_caustics(self):
         cfg = self.config
@@ -828,27 +762,7 @@ class Scene:
         pos = np.where(sn["wrap"][:, None], wrapped, pos) + (dx, dy)
         rng = _rng(self.config.seed, k, _F_SNOW)
         alpha = sn["alpha"] * (0.75 + 0.25 * rng.random(len(pos)))     # twinkle
-        H, W = img.shape[:2]
-        sig = sn["sigma"]
-        for lo, hi, r in ((0, 1.0, 2), (1.0, 1.8, 4), (1.8, 9, 6)):
-            sel = (sig >= lo) & (sig < hi)
-            ix = np.floor(pos[sel, 0]).astype(np.int64)
-            iy = np.floor(pos[sel, 1]).astype(np.int64)
-            ok = (ix - r >= 0) & (iy - r >= 0) & (ix + r + 1 <= W) & (iy + r + 1 <= H)
-            if not ok.any():
-                continue
-            ix, iy = ix[ok], iy[ok]
-            fx = (pos[sel, 0][ok] - ix)[:, None, None]
-            fy = (pos[sel, 1][ok] - iy)[:, None, None]
-            sg = sig[sel][ok][:, None, None]
-            o = np.arange(-r, r + 1)
-            wgt = np.exp(-((o[None, None, :] - fx) ** 2 + (o[None, :, None] - fy) ** 2)
-                         / (2 * sg * sg)) * alpha[sel][ok][:, None, None]
-            yy = iy[:, None, None] + o[None, :, None]
-            xx = ix[:, None, None] + o[None, None, :]
-            patch = img[yy, xx].astype(np.float32)
-            patch += wgt[..., None].astype(np.float32) * (sn["colour"] - patch)
-            img[yy, xx] = (patch + 0.5).astype(np.uint8)
+        draw_particles(img, pos, sn["sigma"], alpha, sn["colour"])
 
     def _sprite_blur(self, vel):
         if "blur" not in self._on:
@@ -890,15 +804,11 @@ class Scene:
         if "caustics" in self._on:
             img = cv2.multiply(img, self._caustic_map(k, dx, dy), scale=1 / _ONE)
         if self._T is not None:
-            cv2.multiply(img, self._T, dst=img, scale=1 / _ONE)
-            cv2.add(img, self._K, dst=img)
+            apply_colour_maps(img, self._T, self._K)
         if "marine_snow" in self._on:
             self._draw_snow(img, k, dx, dy)
         if "blur" in self._on:
-            v = self._cam_blur[k]
-            ker = _line_kernel(float(np.hypot(*v)), math.atan2(v[1], v[0]))
-            if ker is not None:
-                img = cv2.filter2D(img, -1, ker, borderType=cv2.BORDER_REFLECT_101)
+            img = motion_blur(img, self._cam_blur[k])
         oy, ox = (int(v) for v in _rng(self.config.seed, k, _F_NOISE).integers(0, _NOISE_TILE, 2))
         cv2.addWeighted(img, 1.0, self._noise[oy:oy + H, ox:ox + W], 1.0, -128.0, dst=img)
         return img
