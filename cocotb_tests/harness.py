@@ -5,6 +5,7 @@ directory under ``build/cocotb/<name>/<simulator>``. Parameters reach the
 cocotb side through environment variables (``COCOTB_PARAMS``, JSON).
 """
 
+import fcntl
 import json
 import os
 import pathlib
@@ -63,7 +64,7 @@ def emit_verilog(component, name, path, ports=None):
 
 def run_cocotb(*, sources, toplevel, module, simulator, build_name, params=None, testcase=None,
                timing=False, extra_build_args=(), waves=False, seed=None, test_filter=None,
-               hdl_parameters=None):
+               hdl_parameters=None, test_dir=None):
     """Build and run one cocotb test module on one simulator.
 
     Parameters
@@ -80,6 +81,9 @@ def run_cocotb(*, sources, toplevel, module, simulator, build_name, params=None,
     test_filter : str or None
         Regular expression selecting test names (the slower simulator may
         run a subset).
+    test_dir : path or None
+        Where the simulation runs (default: the build directory), so several
+        runs can share one build.
 
     Raises
     ------
@@ -105,12 +109,17 @@ def run_cocotb(*, sources, toplevel, module, simulator, build_name, params=None,
         build_args += ["-Wno-fatal", "-O3", "--x-assign", "fast", "--x-initial", "fast"]
         if timing:
             build_args += ["--timing", "-CFLAGS", "-std=c++20 -fcoroutines"]
-    runner.build(sources=[str(s) for s in sources], hdl_toplevel=toplevel,
-                 build_dir=str(build_dir), build_args=build_args, waves=waves,
-                 timescale=("1ns", "1ps"), always=False, parameters=hdl_parameters or {})
+    build_dir.mkdir(parents=True, exist_ok=True)
+    # one build per directory even when several processes ask for it at once
+    with open(build_dir.parent / f".{simulator}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        runner.build(sources=[str(s) for s in sources], hdl_toplevel=toplevel,
+                     build_dir=str(build_dir), build_args=build_args, waves=waves,
+                     timescale=("1ns", "1ps"), always=False, parameters=hdl_parameters or {})
     extra_env = {"COCOTB_PARAMS": json.dumps(params or {}),
                  "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     results = runner.test(test_module=module, hdl_toplevel=toplevel, build_dir=str(build_dir),
+                          test_dir=str(test_dir) if test_dir else None,
                           testcase=testcase, extra_env=extra_env, waves=waves,
                           seed=seed, timescale=("1ns", "1ps"), test_filter=test_filter)
     n_tests, n_fail = get_results(results)

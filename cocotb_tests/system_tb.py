@@ -155,6 +155,55 @@ def box_for(tb, k, init_pos):
     return pos
 
 
+async def ps_initialise(tb, params, frame0, x0, y0, box_w, box_h, init_cfg):
+    """Frame 0 through with tracking off (the front end learns the size and
+    the output must equal the input), then the PS's initialisation: initial
+    position, patch capture on frame 0 again, patch read, A and B computed
+    and written, Hc derived. Returns the patch the PS read."""
+    tb.push(frame0)
+    out0 = await tb.wait_out(0)
+    np.testing.assert_array_equal(out0, frame0, err_msg="tracking off: output != input")
+    c = tb.ctrl
+    await c.write(regs.INIT_POS, x0 | (y0 << 16))
+    await c.write(regs.BOX_SIZE, box_w | (box_h << 16) | (1 << 28))
+    await c.write(regs.IRQ_ENABLE, 0b111)
+    await c.write(regs.COMMAND, regs.COMMAND_START_AT_INIT | regs.COMMAND_CAPTURE_PATCH)
+    tb.push(frame0)
+    await tb.wait_irq(3 * 2_475_000)
+    st = await c.read(regs.IRQ_STATUS)
+    assert st & regs.IRQ_STATUS_PATCH_DONE, f"IRQ_STATUS {st:#x}"
+    await c.write(regs.IRQ_STATUS, regs.IRQ_STATUS_PATCH_DONE)
+    words = [await tb.patch_bus.read32(4 * i)
+             for i in range((params.patch_w * params.patch_h + 3) // 4)]
+    patch = np.array(words, dtype="<u4").view(np.uint8)[:params.patch_w * params.patch_h]
+    patch = patch.reshape(params.patch_h, params.patch_w)
+    a, b = init_filter(patch, params, init_cfg)
+    ar, ai, bq, _ = quantise_ab(a, b, params)
+    for addr, word in layout.coef_words(ar, ai, bq, params):
+        await tb.coef_bus.write32(addr, word)
+    await c.write(regs.COMMAND, regs.COMMAND_H_FROM_PS)
+    await tb.wait_irq(2_000_000)
+    assert (await c.read(regs.IRQ_STATUS)) & regs.IRQ_STATUS_H_DONE
+    await c.write(regs.IRQ_STATUS, regs.IRQ_STATUS_H_DONE)
+    return patch
+
+
+async def read_result(tb):
+    """After a frame_done interrupt: the frame's results, then clear it."""
+    c = tb.ctrl
+    t_irq = tb.cycles()
+    pos = await c.read(regs.POSITION)
+    px, py = pos & 0x1FFF, (pos >> 16) & 0xFFF
+    peak = await c.read(regs.PEAK)
+    peak -= (peak >> 31) << 32
+    res = dict(pos=(px, py), peak=peak, psr=await c.read(regs.PSR),
+               cycles=await c.read(regs.CYCLES), flags=await c.read(regs.FLAGS),
+               updated=bool((await c.read(regs.STATUS)) & regs.STATUS_UPDATED))
+    await c.write(regs.IRQ_STATUS, regs.IRQ_STATUS_FRAME_DONE)
+    tb.irq_log.append((t_irq, (px, py)))
+    return res
+
+
 @cocotb.test()
 async def system_4k(dut):
     params = FixedParams()
@@ -173,40 +222,14 @@ async def system_4k(dut):
     x0, y0 = model.pos
     box_w, box_h = int(round(scene.box(0)[2])), int(round(scene.box(0)[3]))
 
-    # -- frame 0 passes through with tracking off (the front end learns the size)
-    tb.push(frames[0])
-    out0 = await tb.wait_out(0)
-    np.testing.assert_array_equal(out0, frames[0], err_msg="tracking off: output != input")
-
-    # -- PS: initial position, patch capture on the next frame ----------------
-    c = tb.ctrl
-    await c.write(regs.INIT_POS, x0 | (y0 << 16))
-    await c.write(regs.BOX_SIZE, box_w | (box_h << 16) | (1 << 28))
-    await c.write(regs.IRQ_ENABLE, 0b111)
-    await c.write(regs.COMMAND, regs.COMMAND_START_AT_INIT | regs.COMMAND_CAPTURE_PATCH)
-    tb.push(frames[0])
-    await tb.wait_irq(3 * 2_475_000)
-    st = await c.read(regs.IRQ_STATUS)
-    assert st & regs.IRQ_STATUS_PATCH_DONE, f"IRQ_STATUS {st:#x}"
-    await c.write(regs.IRQ_STATUS, regs.IRQ_STATUS_PATCH_DONE)
-    words = [await tb.patch_bus.read32(4 * i)
-             for i in range((params.patch_w * params.patch_h + 3) // 4)]
-    patch = np.array(words, dtype="<u4").view(np.uint8)[:params.patch_w * params.patch_h]
-    patch = patch.reshape(params.patch_h, params.patch_w)
+    patch = await ps_initialise(tb, params, frames[0], x0, y0, box_w, box_h, init_cfg)
     np.testing.assert_array_equal(patch, model.patch(frames[0], x0, y0), err_msg="patch")
-    a, b = init_filter(patch, params, init_cfg)
-    ar, ai, bq, _ = quantise_ab(a, b, params)
-    for addr, word in layout.coef_words(ar, ai, bq, params):
-        await tb.coef_bus.write32(addr, word)
-    await c.write(regs.COMMAND, regs.COMMAND_H_FROM_PS)
-    await tb.wait_irq(2_000_000)
-    assert (await c.read(regs.IRQ_STATUS)) & regs.IRQ_STATUS_H_DONE
-    await c.write(regs.IRQ_STATUS, regs.IRQ_STATUS_H_DONE)
     if P.get("check_coefs"):
         got = await read_coefs(tb.coef_bus, params, (layout.PART_H_RE, layout.PART_H_IM))
         assert [int(v) for v in got[layout.PART_H_RE].flat] == [int(v) for v in model.h_re.flat]
         assert [int(v) for v in got[layout.PART_H_IM].flat] == [int(v) for v in model.h_im.flat]
     await tb.wait_out(1)  # the capture frame leaves unchanged too
+    c = tb.ctrl
     await c.write(regs.PSR_THRESHOLD, model.psr_threshold_q)
     await c.write(regs.CONTROL, regs.CONTROL_OPERATE | regs.CONTROL_TRACK | regs.CONTROL_UPDATE
                   | regs.CONTROL_BOX_EN)
@@ -218,16 +241,8 @@ async def system_4k(dut):
         tb.push(frames[k])
     for k in range(1, nframes):
         await tb.wait_irq(3 * 2_475_000)
-        t_irq = tb.cycles()
-        pos = await c.read(regs.POSITION)
-        px, py = pos & 0x1FFF, (pos >> 16) & 0xFFF
-        peak = await c.read(regs.PEAK)
-        peak -= (peak >> 31) << 32
-        psr = await c.read(regs.PSR)
-        cyc = await c.read(regs.CYCLES)
-        flags = await c.read(regs.FLAGS)
-        await c.write(regs.IRQ_STATUS, regs.IRQ_STATUS_FRAME_DONE)
-        tb.irq_log.append((t_irq, (px, py)))
+        rr = await read_result(tb)
+        (px, py), peak, psr, cyc, flags = rr["pos"], rr["peak"], rr["psr"], rr["cycles"], rr["flags"]
         r = model.step(frames[k])
         ok = (px, py) == (r.cx, r.cy) and peak == r.peak and psr == r.psr
         mismatches += not ok
@@ -272,3 +287,58 @@ async def system_4k(dut):
     assert box_errors == 0, f"{box_errors} output frames wrong"
     assert stalls == 0, f"input tready fell for {stalls} clocks with no back-pressure"
     assert sink_errors == 0, f"{sink_errors} framing errors on the output"
+
+
+def _wait_file(path, stop=None):
+    """Block (the simulator with it) until ``path`` exists; ``stop`` ends the wait."""
+    while not path.exists():
+        if stop is not None and stop.exists():
+            return False
+        time.sleep(0.005)
+    return True
+
+
+def _write_json(path, obj):
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(obj))
+    tmp.rename(path)
+
+
+@cocotb.test()
+async def system_server(dut):
+    """The RTL as a tracker (sim.rtl_run.RtlTracker): frames arrive one at a
+    time as ``frame_<k>.npy`` in ``serve_dir``; the frame's result goes to
+    ``result_<k>.json``; ``done`` ends the run. The simulator stands still
+    while it waits for the next frame."""
+    d = pathlib.Path(P["serve_dir"])
+    params = FixedParams()
+    tb = SystemTB(dut)
+    cocotb.start_soon(tb.feeder())
+    await tb.reset()
+    _wait_file(d / "init.json")
+    init = json.loads((d / "init.json").read_text())
+    frame0 = np.load(d / "frame_0.npy")
+    from rtl.stream.window_model import clamp_position
+    from sim.frames import box_centre
+    x0, y0 = clamp_position(*box_centre(init["box"]), frame0.shape[1], frame0.shape[0])
+    bw, bh = int(round(init["box"][2])), int(round(init["box"][3]))
+    await ps_initialise(tb, params, frame0, x0, y0, bw, bh, InitConfig(seed=init.get("seed", 0)))
+    await tb.wait_out(1)
+    c = tb.ctrl
+    thr = min(int(round(init.get("psr_threshold", 0.0) * 65536)), 2**32 - 1)
+    await c.write(regs.PSR_THRESHOLD, thr)
+    await c.write(regs.CONTROL, regs.CONTROL_OPERATE | regs.CONTROL_TRACK | regs.CONTROL_UPDATE
+                  | regs.CONTROL_BOX_EN)
+    _write_json(d / "ready.json", dict(init=[x0, y0]))
+    k = 1
+    while _wait_file(d / f"frame_{k}.npy", stop=d / "done"):
+        tb.push(np.load(d / f"frame_{k}.npy"))
+        await tb.wait_irq(3 * 2_475_000)
+        r = await read_result(tb)
+        r["pos"] = list(r["pos"])
+        r["stalls"] = int(dut.stalls.value)
+        _write_json(d / f"result_{k}.json", r)
+        for old in (f"in_{k - 1}.bin", f"out_{k - 1}.bin", f"frame_{k - 1}.npy"):
+            (pathlib.Path.cwd() / old).unlink(missing_ok=True)
+            (d / old).unlink(missing_ok=True)
+        k += 1

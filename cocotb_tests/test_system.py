@@ -10,10 +10,10 @@ from sim.rtl_run import run_system
 CASES = [
     # Verilator is the fast path: 4 frames of 4K (1 pass-through, 1 capture, 3 tracked)
     dict(simulator="verilator", frames=4, width=3840, height=2160, check_coefs=True),
-    # Icarus simulates this design at about 9 k clocks/s (a 4K frame would take
-    # nearly 5 minutes): it runs the same bench on 1920x1080 frames with CTA-861
-    # 1080p60 timing (2200 x 1125), 1 frame tracked
-    dict(simulator="icarus", frames=2, width=1920, height=1080, check_coefs=False),
+    # Icarus simulates this design at about 5 k clocks/s (a 4K frame would take
+    # over 8 minutes): it runs the same bench on 1280x720 frames with CTA-861
+    # 720p60 timing (1650 x 750), 1 frame tracked
+    dict(simulator="icarus", frames=2, width=1280, height=720, check_coefs=False),
 ]
 
 

@@ -12,20 +12,27 @@ import pathlib
 
 from cocotb_tests.harness import BUILD, build_dir_for, emit_verilog, run_cocotb
 
-__all__ = ["run_system", "run_rtl", "TIMING", "HDL"]
+__all__ = ["run_system", "run_rtl", "RtlTracker", "TIMING", "HDL"]
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 HDL = ROOT / "cocotb_tests" / "hdl" / "tb_mosse.v"
 #: CTA-861 total sizes: 3840x2160 @ 60 (594 MHz pixel clock = 148.5 MHz at 4 ppc):
-#: 4400 x 2250, 1100 clocks a line; 1920x1080 @ 60: 2200 x 1125.
-TIMING = {(3840, 2160): (4400, 2250), (1920, 1080): (2200, 1125)}
+#: 4400 x 2250, 1100 clocks a line; 1920x1080 @ 60: 2200 x 1125; 1280x720 @ 60:
+#: 1650 x 750 (309 k clocks a frame at 4 ppc, still more than a frame's processing).
+TIMING = {(3840, 2160): (4400, 2250), (1920, 1080): (2200, 1125), (1280, 720): (1650, 750)}
+
+
+#: Frames smaller than 1080p get vertical blanking up to this many clocks a
+#: frame, so that one frame's processing (about 225 k clocks) fits in it.
+MIN_FRAME_CLOCKS = 300_000
 
 
 def _timing(width, height):
     if (width, height) in TIMING:
         return TIMING[(width, height)]
-    # other sizes (smaller tests): 10 % horizontal and 4 % vertical blanking
-    return width + max(16, (width // 10) // 4 * 4), height + max(4, height // 25)
+    h_total = width + max(16, (width // 10) // 4 * 4)
+    v_total = max(height + max(4, height // 25), -(-MIN_FRAME_CLOCKS * 4 // h_total))
+    return h_total, v_total
 
 
 def run_system(*, sequence, frames, simulator="verilator", width=3840, height=2160, seed=0,
@@ -51,7 +58,7 @@ def run_system(*, sequence, frames, simulator="verilator", width=3840, height=21
     try:
         run_cocotb(sources=[top, HDL], toplevel="tb_mosse", module="cocotb_tests.system_tb",
                    simulator=simulator, build_name=build_name, params=params, timing=True,
-                   hdl_parameters=hdl)
+                   hdl_parameters=hdl, test_filter="system_4k")
     finally:
         if video_dir is not None:
             _save_video(work, video_dir, width, height, scale)
@@ -92,3 +99,126 @@ def run_rtl(scene, frames, simulator="verilator", out=None, progress=True):
                 last_frame=scene.frame(frames - 1), mismatches=res["mismatches"],
                 cycles_per_frame=cycles, flags=None, box_errors=res["box_errors"],
                 stalls=res["stalls"], sim_cycles=res["sim_cycles"])
+
+
+class RtlTracker:
+    """The emitted RTL as a tracker with ``FixedTracker``'s interface.
+
+    ``init`` starts the co-simulation (``system_server`` in
+    ``cocotb_tests/system_tb.py``) in a child process for the frame size;
+    ``update`` hands it one frame and waits for the RTL's result, read over
+    AXI4-Lite as the PS would. The bench initialises the filter exactly as
+    the PS does. One build serves every run of the same frame size.
+
+    Parameters
+    ----------
+    psr_threshold : float
+        The PSR_THRESHOLD register.
+    simulator : str
+    timeout_s : float
+        Longest wait for one frame's result.
+    """
+
+    name = "mosse4k-rtl"
+
+    def __init__(self, params=None, *, psr_threshold=0.0, simulator="verilator", timeout_s=900.0):
+        from rtl.params import FixedParams
+        if params is not None and params != FixedParams():
+            raise ValueError("RtlTracker runs the default FixedParams (the emitted design)")
+        if not isinstance(psr_threshold, (int, float)) or psr_threshold < 0:
+            raise ValueError(f"psr_threshold={psr_threshold!r} must be a number >= 0")
+        self.psr_threshold = float(psr_threshold)
+        self.simulator = simulator
+        self.timeout_s = timeout_s
+        self.proc = None
+        self.last = None
+
+    def init(self, frame, box):
+        import os
+        import subprocess
+        import sys
+        import tempfile
+        import numpy as np
+        from .frames import check_box, check_frame
+        check_frame(frame)
+        check_box(box, frame.shape)
+        h, w = frame.shape[:2]
+        if w % 4:
+            raise ValueError(f"frame width {w} is not a multiple of 4 (4 pixels a clock)")
+        self.size = (float(box[2]), float(box[3]))
+        self.dir = pathlib.Path(tempfile.mkdtemp(prefix="rtl_serve_", dir=BUILD))
+        np.save(self.dir / "frame_0.npy", frame)
+        (self.dir / "init.json").write_text(json.dumps(dict(box=[float(v) for v in box],
+                                                            psr_threshold=self.psr_threshold)))
+        self.k = 0
+        self.log = open(self.dir / "sim.log", "w")
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "sim.rtl_run", "--serve", str(self.dir), "--width", str(w),
+             "--height", str(h), "--simulator", self.simulator],
+            cwd=str(ROOT), stdout=self.log, stderr=subprocess.STDOUT, env=dict(os.environ))
+        init = self._wait(self.dir / "ready.json")
+        self.pos = tuple(init["init"])
+        return self
+
+    def _wait(self, path):
+        import time
+        t0 = time.monotonic()
+        while not path.exists():
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"the RTL co-simulation ended (exit {self.proc.returncode}); "
+                                   f"see {self.dir / 'sim.log'}")
+            if time.monotonic() - t0 > self.timeout_s:
+                raise TimeoutError(f"no {path.name} from the RTL after {self.timeout_s} s")
+            time.sleep(0.02)
+        return json.loads(path.read_text())
+
+    def update(self, frame):
+        import numpy as np
+        from .frames import box_at, check_frame
+        check_frame(frame)
+        self.k += 1
+        tmp = self.dir / f"frame_{self.k}.tmp.npy"
+        np.save(tmp, frame)
+        tmp.rename(self.dir / f"frame_{self.k}.npy")
+        r = self._wait(self.dir / f"result_{self.k}.json")
+        self.pos = tuple(r["pos"])
+        self.last = type("RtlStep", (), dict(cx=self.pos[0], cy=self.pos[1], psr=r["psr"],
+                                            peak=r["peak"], updated=r["updated"],
+                                            cycles=r["cycles"]))()
+        return True, box_at(*self.pos, self.size)
+
+    def close(self):
+        if self.proc is not None and self.proc.poll() is None:
+            (self.dir / "done").write_text("")
+            try:
+                self.proc.wait(timeout=120)
+            except Exception:
+                self.proc.kill()
+        self.proc = None
+
+    def __del__(self):
+        self.close()
+
+
+def _serve(argv=None):
+    import argparse
+    ap = argparse.ArgumentParser(description="serve RTL tracking over a directory")
+    ap.add_argument("--serve", required=True)
+    ap.add_argument("--width", type=int, required=True)
+    ap.add_argument("--height", type=int, required=True)
+    ap.add_argument("--simulator", default="verilator")
+    a = ap.parse_args(argv)
+    from rtl.build import emit_top
+    h_total, v_total = _timing(a.width, a.height)
+    name = f"serve_{a.width}x{a.height}"
+    top = emit_top(BUILD / name / "mosse_tracker.v")
+    run_cocotb(sources=[top, HDL], toplevel="tb_mosse", module="cocotb_tests.system_tb",
+               simulator=a.simulator, build_name=name, timing=True, test_filter="system_server",
+               params=dict(serve_dir=a.serve, workdir=a.serve, width=a.width, height=a.height),
+               hdl_parameters=dict(WIDTH=a.width, HEIGHT=a.height, H_TOTAL=h_total,
+                                   V_TOTAL=v_total),
+               test_dir=a.serve)
+
+
+if __name__ == "__main__":
+    _serve()

@@ -96,8 +96,9 @@ def test_cli_writes_both(tmp_path):
         regdoc.main([])
 
 
-@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 def test_header_compiles(tmp_path):
+    # the PS software's compiler is what this checks; the build machine has one
+    assert shutil.which("cc"), "no C compiler (cc) to check the generated header with"
     (tmp_path / "mosse4k_regs.h").write_text(regdoc.c_header())
     checks = [f"_Static_assert({k} == {v}u, \"{k}\");" for k, v in expected_defines().items()]
     src = tmp_path / "check.c"
