@@ -25,10 +25,15 @@ from amaranth.lib.wiring import In, Out
 from .axil_regs import AxiLiteRegs, config_constants
 from .core import TrackerCore
 from .params import FixedParams
-from .regmap import ADDR_WIDTH
 from .stream.frontend import VideoFrontEnd
 
 __all__ = ["MosseTracker"]
+
+
+def _members(component, prefixes):
+    """The signature members of ``component`` whose names start with ``prefixes``."""
+    return {name: member for name, member in component.signature.members.items()
+            if name.startswith(prefixes)}
 
 
 class MosseTracker(wiring.Component):
@@ -49,25 +54,11 @@ class MosseTracker(wiring.Component):
                                       win_w=p.win_w, win_h=p.win_h)
         self.core = TrackerCore(p)
         self.regs = AxiLiteRegs(constants=config_constants(p))
-        sig = {
-            "aclk": In(1), "aresetn": In(1),
-            "s_axis_video_tdata": In(96), "s_axis_video_tvalid": In(1),
-            "s_axis_video_tready": Out(1), "s_axis_video_tuser": In(1),
-            "s_axis_video_tlast": In(1),
-            "m_axis_video_tdata": Out(96), "m_axis_video_tvalid": Out(1),
-            "m_axis_video_tready": In(1), "m_axis_video_tuser": Out(1),
-            "m_axis_video_tlast": Out(1),
-            "s_axi_ctrl_awaddr": In(ADDR_WIDTH), "s_axi_ctrl_awvalid": In(1),
-            "s_axi_ctrl_awready": Out(1),
-            "s_axi_ctrl_wdata": In(32), "s_axi_ctrl_wstrb": In(4), "s_axi_ctrl_wvalid": In(1),
-            "s_axi_ctrl_wready": Out(1),
-            "s_axi_ctrl_bresp": Out(2), "s_axi_ctrl_bvalid": Out(1), "s_axi_ctrl_bready": In(1),
-            "s_axi_ctrl_araddr": In(ADDR_WIDTH), "s_axi_ctrl_arvalid": In(1),
-            "s_axi_ctrl_arready": Out(1),
-            "s_axi_ctrl_rdata": Out(32), "s_axi_ctrl_rresp": Out(2), "s_axi_ctrl_rvalid": Out(1),
-            "s_axi_ctrl_rready": In(1),
-            "irq": Out(1),
-        }
+        # the edge interfaces are the sub-components' own ports, passed through
+        sig = {"aclk": In(1), "aresetn": In(1)}
+        sig.update(_members(self.frontend, ("s_axis_video_", "m_axis_video_")))
+        sig.update(_members(self.regs, ("s_axi_ctrl_",)))
+        sig["irq"] = Out(1)
         for b, bits in (("patch", self.core.patch.address_bits), ("coef", self.core.coef.address_bits)):
             sig.update({f"bram_{b}_addr": In(bits), f"bram_{b}_clk": In(1),
                         f"bram_{b}_din": In(32), f"bram_{b}_dout": Out(32),

@@ -3,7 +3,7 @@
 * simulated clocks per second and seconds per 4K frame (2 475 000 clocks) of
   the emitted Verilog: the HDL video source on Verilator (the fast path), the
   cocotbext-axi-driven video path on Verilator (Python on every clock), and
-  the HDL video source on Icarus (measured on a 1080p frame; speed per clock
+  the HDL video source on Icarus (measured on a 720p frame; speed per clock
   does not depend on the frame size);
 * the bit-exact model's frames per second on 4K frames (tracker time only);
 * the hardware's frame rate at 148.5 MHz implied by the cycle counts, and the
@@ -73,9 +73,9 @@ def main(argv=None):
     vc = cocotb_stream_speed()
     speeds = {"verilator_fast": vf["stream_cycles_per_s"], "verilator_cocotb": vc}
     if not a.skip_icarus:
-        print("bench: Icarus, HDL video source, 1080p ...", flush=True)
-        ic = run_system(sequence="reef_haze", frames=2, simulator="icarus", width=1920,
-                        height=1080, name="system_icarus")
+        print("bench: Icarus, HDL video source, 720p ...", flush=True)
+        ic = run_system(sequence="reef_haze", frames=2, simulator="icarus", width=1280,
+                        height=720, name="system_icarus")
         speeds["icarus"] = ic["stream_cycles_per_s"]
     res = {
         "sim_cycles_per_s": {k: round(v) for k, v in speeds.items()},

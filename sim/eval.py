@@ -5,12 +5,30 @@ real sequences in OTB layout (optionally "underwater-ized").
 ``python -m sim.eval [--sequences DIR ...] [--synthetic NAME ... | --no-synthetic]
 [--trackers NAME ...] [--out DIR] [--frames N] [--width W --height H] [--quick]
 [--underwaterize] [--nanotrack-dir DIR] [--psr-threshold T] [--psr-sweep T ...]
-[--psr-hold T ...] [--scale NAME=F] [--jobs N] [--docs PATH] [--from-results JSON]``
+[--psr-hold T ...] [--scale NAME=F] [--rtl-sequences SEQ[:N] ...] [--rtl-frames N]
+[--jobs N] [--docs PATH] [--from-results JSON [--rtl-merge]]``
 
 ``make eval`` runs the whole suite at 4K, the two real sequences and their
-underwater-ized copies (about half an hour on 2 cores); ``--quick`` is a
-minute-scale preset; ``--from-results`` redraws the plots, tables and docs
-page of an earlier run without evaluating again.
+underwater-ized copies (about half an hour on 2 cores) plus the RTL check;
+``--quick`` is a minute-scale preset; ``--from-results`` redraws the plots,
+tables and docs page of an earlier run without evaluating again, and with
+``--rtl-merge`` runs only the RTL check and merges it into those results.
+
+The RTL check
+-------------
+``mosse4k-rtl`` (the emitted Verilog under Verilator, :class:`sim.rtl_run.
+RtlTracker`) takes seconds (360x240) to 40 s (4K) a frame, so it never runs on the
+evaluation's sequences. It runs on the short *RTL check* sequences
+(``--rtl-sequences``, default :data:`DEFAULT_RTL_SEQUENCES`: Car4's first 40
+frames and the suite's reef_haze at 4K, first 8 frames), each a separate
+entry named ``NAME[:N]`` on which ``mosse4k-hw`` runs too, on the same
+frames, as the reference. results.json gets ``rtl_check`` (per sequence:
+``rtl_model_position_mismatches``, ``rtl_model_psr_mismatches``,
+``rtl_model_update_mismatches``, the RTL's ``cycles_per_frame`` from
+``.last.cycles`` and both trackers' scores) and a ``mosse4k-rtl`` tracker
+entry scored on those sequences only (``check_only``: it takes no part in
+the means, ranks and plots of the other trackers). Its FPS is the speed of
+the simulation; the hardware's rate is :data:`HW_FPS`.
 
 Protocol
 --------
@@ -76,9 +94,10 @@ from .underwater import DEFAULT_ATTRIBUTES as UW_ATTRIBUTES
 from .underwater import UnderwaterSequence
 
 __all__ = ["HW_CLOCK_HZ", "HW_CYCLES_PER_FRAME", "HW_FPS", "DEFAULT_PSR_THRESHOLD",
-           "PSR_SWEEP", "TRACKERS", "DEFAULT_SCALES", "TrackerAdapter", "TrackerUnavailable",
-           "TrackerSpec", "EvalOptions", "SourceSpec", "build_tracker", "evaluate_sequence",
-           "run_evaluation", "write_outputs", "render_markdown", "render_docs", "main"]
+           "PSR_SWEEP", "TRACKERS", "DEFAULT_SCALES", "DEFAULT_RTL_SEQUENCES",
+           "TrackerAdapter", "TrackerUnavailable", "TrackerSpec", "EvalOptions", "SourceSpec",
+           "build_tracker", "evaluate_sequence", "run_evaluation", "run_rtl_check",
+           "merge_rtl_check", "write_outputs", "render_markdown", "render_docs", "main"]
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
@@ -132,6 +151,26 @@ OTB_ATTRIBUTE_ALIASES = {"occ": "occlusion", "mb": "blur", "motion_blur": "blur"
                          "lowcontrast": "low_contrast", "shake": "camera_shake",
                          "camerashake": "camera_shake", "snow": "marine_snow"}
 
+# ----------------------------------------------------------------------------
+# the RTL check
+# ----------------------------------------------------------------------------
+
+RTL_NAME = "mosse4k-rtl"
+#: The tracker the RTL is compared with, frame by frame, on the same frames.
+RTL_REFERENCE = "mosse4k-hw"
+#: RTL check sequences of a full run, ``NAME[:N]`` (the first N frames of an
+#: OTB sequence among ``--sequences`` or of a synthetic suite sequence at the
+#: run's frame size). Measured here on Verilator, one core each: at 4K a
+#: start-up (co-simulation start, the PS's initialisation over the first
+#: frames) of about 3 minutes, then about 40 s a frame (the first tracked
+#: one about 20 s); Car4's 360x240 frames (a 300 k-clock raster) take
+#: seconds; once per frame size a Verilator build of 2-5 minutes comes on
+#: top (kept in ``build/cocotb/serve_<W>x<H>/``). So reef_haze[:8] takes
+#: about 8 minutes, Car4[:40] fewer, the two in parallel with ``--jobs 2``.
+DEFAULT_RTL_SEQUENCES = ("Car4[:40]", "reef_haze[:8]")
+#: Frames of an ``--rtl-sequences`` entry given without ``[:N]``.
+DEFAULT_RTL_FRAMES = 40
+
 GROUPS = ("synthetic", "real", "real-uw")
 GROUP_TITLES = {"synthetic": "synthetic underwater 4K suite", "real": "real (OTB)",
                 "real-uw": "real, underwater-ized"}
@@ -179,6 +218,7 @@ class TrackerAdapter:
 
     colour = "rgb"          # channel order of the frames the tracker takes
     integer_boxes = False   # OpenCV trackers take cv::Rect (ints)
+    fatal_errors = False    # an update error ends the run (the RTL: no recovery)
     fixed_size = False      # report the initial size centred on the tracked centre
     psr_scale = None        # our trackers: factor of .last.psr to a float PSR
 
@@ -235,6 +275,9 @@ class TrackerAdapter:
     def update_native(self, img):
         raise NotImplementedError
 
+    def close(self):
+        """Release what the tracker holds (processes, files); idempotent."""
+
     def extras(self):
         """Tracker-specific figures for results.json."""
         if self.psr_scale is None:
@@ -252,6 +295,11 @@ class ModelAdapter(TrackerAdapter):
     ``hold`` (what-if, bit-exact model only): on a gated frame the position
     is put back to the previous one, as if the hardware also froze the
     window while the PSR is low.
+
+    With ``raw`` set (the RTL check), every update also records ``steps``:
+    per tracked frame the PSR as the tracker gives it (Q16.16 integers for
+    the model and the RTL), the update flag and ``.last.cycles``, or None
+    for a frame whose update raised.
     """
 
     def __init__(self, name, tracker, psr_scale=1.0, scale=1.0, hold=False):
@@ -259,14 +307,36 @@ class ModelAdapter(TrackerAdapter):
         self.tracker = tracker
         self.psr_scale = psr_scale
         self.hold = hold
+        self.raw = False
+        self.steps = []
 
     def init_native(self, img, box):
         self.tracker.init(img, box)
 
+    def close(self):
+        close = getattr(self.tracker, "close", None)
+        if callable(close):
+            close()
+
+    def extras(self):
+        d = super().extras()
+        if self.raw:
+            d["steps"] = self.steps
+        return d
+
     def update_native(self, img):
         prev = getattr(self.tracker, "pos", None)
+        if self.raw:
+            self.steps.append(None)
         ok, box = self.tracker.update(img)
         last = getattr(self.tracker, "last", None)
+        if self.raw and last is not None:
+            psr = getattr(last, "psr", None)
+            cycles = getattr(last, "cycles", None)
+            self.steps[-1] = dict(
+                psr=(int(psr) if isinstance(psr, (int, np.integer)) else psr),
+                updated=getattr(last, "updated", None),
+                cycles=(int(cycles) if cycles is not None else None))
         if last is not None:
             if getattr(last, "psr", None) is not None:
                 self.psr.append(float(last.psr) * self.psr_scale)
@@ -349,6 +419,15 @@ def _rtl_class():
     cls = getattr(mod, "RtlTracker", None)
     if cls is None:
         raise TrackerUnavailable(f"{RTL_MISSING} (sim/rtl_run.py has no RtlTracker class)")
+    try:
+        from cocotb_tests.harness import have_simulator
+        have = have_simulator("verilator")
+    except Exception as e:
+        raise TrackerUnavailable(f"mosse4k-rtl: the cocotb harness does not import: "
+                                 f"{type(e).__name__}: {e}") from None
+    if not have:
+        raise TrackerUnavailable("mosse4k-rtl: Verilator is not installed (the `verilator` "
+                                 "package of pyproject.toml)")
     return cls
 
 
@@ -382,9 +461,13 @@ def _build_float(name, opts):
 def _build_rtl(name, opts):
     cls = _rtl_class()
     # Expected interface: FixedTracker's (init(frame, box), update(frame) ->
-    # (ok, box), .last.psr in Q16.16, .last.updated).
-    return ModelAdapter(name, cls(psr_threshold=opts.psr_threshold), psr_scale=1 / 65536,
-                        scale=opts.scale_of(name))
+    # (ok, box), .last.psr in Q16.16, .last.updated, .last.cycles) and close().
+    ad = ModelAdapter(name, cls(psr_threshold=opts.psr_threshold), psr_scale=1 / 65536,
+                      scale=opts.scale_of(name))
+    # A failed frame (a timeout, the simulator gone) leaves the co-simulation
+    # out of step: waiting up to the timeout on every later frame is no use.
+    ad.fatal_errors = True
+    return ad
 
 
 def _build_nanotrack(name, opts):
@@ -442,9 +525,10 @@ TRACKERS = {s.name: s for s in (
                 lambda n, o: _build_fixed(n, o, 0.0), hardware=True),
     TrackerSpec("mosse4k-float", "ours", "float64 reference (sw_ps.float_tracker."
                 "FloatTracker), same gate", _build_float),
-    TrackerSpec("mosse4k-rtl", "ours", "the emitted RTL through the system simulation "
-                "(sim.rtl_run.RtlTracker)", _build_rtl, check=lambda o: _rtl_class(),
-                hardware=True, default=False),
+    TrackerSpec("mosse4k-rtl", "ours", "the emitted Verilog of the whole design under "
+                "Verilator through the system test bench (sim.rtl_run.RtlTracker), same "
+                "gate; only on the RTL check sequences", _build_rtl,
+                check=lambda o: _rtl_class(), hardware=True),
     TrackerSpec("opencv-mosse", "correlation filter", "OpenCV legacy MOSSE",
                 _opencv(lambda: cv2.legacy.TrackerMOSSE_create(), fixed_size=True)),
     TrackerSpec("opencv-kcf", "correlation filter", "OpenCV KCF (default parameters)",
@@ -518,25 +602,30 @@ def _parse_sweep_name(name):
 # ----------------------------------------------------------------------------
 
 class _SceneSequence:
-    """A :class:`sim.scenes.Scene` with the sequence interface of OtbSequence."""
+    """A :class:`sim.scenes.Scene` with the sequence interface of OtbSequence
+    (its first ``max_frames`` frames when given: the same frames as the
+    whole sequence's, unlike a config with fewer frames)."""
 
-    def __init__(self, config):
+    def __init__(self, config, max_frames=None):
         self.scene = Scene(config)
         self.name = config.name
         self.size = (config.width, config.height)
         self.attributes = tuple(config.attributes)
+        self.n = len(self.scene) if not max_frames else min(len(self.scene), max_frames)
 
     def __len__(self):
-        return len(self.scene)
+        return self.n
 
     def frame(self, k):
+        if not 0 <= k < self.n:
+            raise IndexError(f"frame index {k} is out of range for {self.n} frames")
         return self.scene.frame(k)
 
     def box(self, k):
         return self.scene.box(k)
 
     def boxes(self):
-        return self.scene.boxes()
+        return self.scene.boxes()[:self.n]
 
     def occlusion_fractions(self):
         """Hidden fraction of the target per frame (for the PSR analysis)."""
@@ -566,6 +655,8 @@ class SourceSpec:
     path : str or None
         The OTB folder for ``otb`` and ``otb-uw``.
     max_frames : int or None
+        Only the first N frames (an RTL check sequence; a synthetic one is
+        cut from the whole sequence, so its frames are the same).
     uw_strength, uw_water, uw_seed
         The underwater-ize transform of ``otb-uw`` (seed None: from the name).
     """
@@ -585,7 +676,10 @@ class SourceSpec:
     def describe(self):
         if self.kind == "synthetic":
             c = self.config
-            return dict(kind=self.kind, scene=c.as_dict())
+            d = dict(kind=self.kind, scene=c.as_dict())
+            if self.max_frames:
+                d["max_frames"] = self.max_frames
+            return d
         d = dict(kind=self.kind, path=str(self.path), max_frames=self.max_frames)
         if self.kind == "otb-uw":
             d.update(underwater=dict(strength=self.uw_strength, water=self.uw_water,
@@ -595,7 +689,8 @@ class SourceSpec:
     def expected_frames(self):
         """Frame count for the progress bar (a guess for unreadable folders)."""
         if self.kind == "synthetic":
-            return self.config.frames
+            n = self.config.frames
+            return min(n, self.max_frames) if self.max_frames else n
         img = pathlib.Path(self.path) / "img"
         try:
             n = sum(1 for p in img.iterdir() if p.suffix.lower() in (".jpg", ".jpeg", ".png"))
@@ -613,7 +708,9 @@ class SourceSpec:
             A missing or malformed OTB folder; the message names it.
         """
         if self.kind == "synthetic":
-            return _SceneSequence(self.config)
+            seq = _SceneSequence(self.config, self.max_frames)
+            seq.name = self.name
+            return seq
         base = pathlib.Path(self.path).name
         try:
             seq = OtbSequence(self.path, max_frames=self.max_frames)
@@ -635,6 +732,84 @@ class SourceSpec:
         if self.uw_seed is not None:
             return self.uw_seed
         return zlib.crc32(pathlib.Path(self.path).name.encode()) & 0x7FFFFFFF
+
+
+_RTL_ITEM = None
+
+
+def parse_rtl_item(text, default_frames=DEFAULT_RTL_FRAMES):
+    """``"Car4[:40]"`` or ``"Car4:40"`` -> ``("Car4", 40)``; ``"Car4"`` ->
+    ``("Car4", default_frames)``.
+
+    Raises
+    ------
+    ValueError
+        An empty name or fewer than 2 frames.
+    """
+    import re
+    global _RTL_ITEM
+    _RTL_ITEM = _RTL_ITEM or re.compile(r"^(?P<name>.+?)(?:\[:(?P<a>\d+)\]|:(?P<b>\d+))?$")
+    m = _RTL_ITEM.match(text.strip())
+    if not m or not m.group("name").strip():
+        raise ValueError(f"--rtl-sequences {text!r}: expected NAME or NAME[:N]")
+    n = int(m.group("a") or m.group("b") or default_frames)
+    if n < 2:
+        raise ValueError(f"--rtl-sequences {text!r}: need at least 2 frames (one to "
+                         f"initialise, one to track)")
+    return m.group("name").strip(), n
+
+
+def _spec_from_meta(name, meta):
+    """The SourceSpec of an evaluated sequence of a saved results.json."""
+    src = meta.get("source") or {}
+    kind = src.get("kind")
+    if kind == "synthetic":
+        cfg = SceneConfig(**src["scene"])
+        return SourceSpec(name, "synthetic", config=cfg, max_frames=src.get("max_frames"))
+    if kind == "otb":
+        return SourceSpec(name, "otb", path=src["path"], max_frames=src.get("max_frames"))
+    if kind == "otb-uw":
+        uw = src.get("underwater") or {}
+        return SourceSpec(name, "otb-uw", path=src["path"], max_frames=src.get("max_frames"),
+                          uw_strength=uw.get("strength", 1.0), uw_water=uw.get("water", "green"),
+                          uw_seed=uw.get("seed"))
+    return None
+
+
+def resolve_rtl_sequences(items, specs=(), otb_paths=(), default_frames=DEFAULT_RTL_FRAMES,
+                          width=None, height=None, seed_offset=0):
+    """The RTL check sequences: ``(specs, errors)``.
+
+    Each item (``NAME[:N]``) names a sequence of the run (``specs``: the
+    same source, cut to its first N frames), else an OTB folder among
+    ``otb_paths`` (``NAME-uw``: its underwater-ized copy), else a synthetic
+    suite sequence (at ``width`` x ``height``). ``errors`` are ``(item,
+    reason)`` pairs of the items that name none of these.
+    """
+    by_name = {s.name: s for s in specs}
+    otb = {pathlib.Path(p).name: pathlib.Path(p) for p in otb_paths}
+    out, errors, seen = [], [], set()
+    for item in items:
+        base, n = parse_rtl_item(item, default_frames)
+        name = f"{base}[:{n}]"
+        if name in seen:
+            continue
+        seen.add(name)
+        spec = by_name.get(base)
+        if spec is None and base in otb:
+            spec = SourceSpec(base, "otb", path=str(otb[base]))
+        elif spec is None and base.endswith("-uw") and base[:-3] in otb:
+            spec = SourceSpec(base, "otb-uw", path=str(otb[base[:-3]]))
+        elif spec is None and base in synthetic_names():
+            cfg = synthetic_config(base, None, width, height, seed_offset)
+            spec = SourceSpec(base, "synthetic", config=cfg)
+        if spec is None:
+            errors.append((name, f"RTL check: no sequence {base!r} (not among the run's "
+                                 f"sequences, --sequences or the synthetic suite)"))
+            continue
+        cap = min(n, spec.max_frames) if spec.max_frames else n
+        out.append(dataclasses.replace(spec, name=name, max_frames=cap))
+    return out, errors
 
 
 def synthetic_names():
@@ -696,6 +871,7 @@ class _Run:
         self.boxes = []
         self.failures = 0
         self.seconds = 0.0
+        self.init_seconds = 0.0
         self.errors = [error] if error else []
         self.update_errors = 0
         self.resolution = None
@@ -715,7 +891,8 @@ class _Run:
         except Exception as e:
             self.dead = True
             self.errors.append(f"{self.name}: init failed: {type(e).__name__}: {e}")
-        self.seconds += time.perf_counter() - t0
+        self.init_seconds = time.perf_counter() - t0
+        self.seconds += self.init_seconds
 
     def step(self, views, k):
         last = self.boxes[-1]
@@ -734,6 +911,10 @@ class _Run:
             if self.update_errors <= _MAX_UPDATE_ERRORS:
                 self.errors.append(f"{self.name}: update failed on frame {k + 1}: "
                                    f"{type(e).__name__}: {e}")
+            if ad.fatal_errors:
+                self.dead = True
+                self.errors.append(f"{self.name}: stopped after the failure on frame {k + 1} "
+                                   f"(later frames keep the last box)")
         self.seconds += time.perf_counter() - t0
         box = None
         if ok:
@@ -746,10 +927,20 @@ class _Run:
         else:
             self.boxes.append(box)
 
+    def close(self):
+        """Close the tracker (the RTL's co-simulation process); errors are
+        recorded, not raised."""
+        if self.adapter is None:
+            return
+        try:
+            self.adapter.close()
+        except Exception as e:
+            self.errors.append(f"{self.name}: close failed: {type(e).__name__}: {e}")
+
     def result(self):
         d = dict(boxes=[list(b) for b in self.boxes], failures=self.failures,
-                 seconds=self.seconds, resolution=self.resolution, scale=self.scale,
-                 errors=self.errors)
+                 seconds=self.seconds, init_seconds=self.init_seconds,
+                 resolution=self.resolution, scale=self.scale, errors=self.errors)
         if self.update_errors > _MAX_UPDATE_ERRORS:
             d["errors"] = self.errors + [f"{self.name}: {self.update_errors} update errors in "
                                          f"all"]
@@ -758,8 +949,9 @@ class _Run:
         return d
 
 
-def evaluate_sequence(spec, tracker_names, opts=None, progress=None):
-    """Run every tracker over one sequence in lockstep.
+def evaluate_sequence(spec, tracker_names, opts=None, progress=None, raw=False):
+    """Run every tracker over one sequence in lockstep; every tracker is
+    closed at the end, also when the sequence or a tracker fails.
 
     Parameters
     ----------
@@ -768,6 +960,9 @@ def evaluate_sequence(spec, tracker_names, opts=None, progress=None):
     opts : EvalOptions
     progress : callable or None
         Called with a frame count as frames complete.
+    raw : bool
+        Our trackers also report ``steps`` (raw PSR, update flag, cycles per
+        tracked frame; the RTL check).
 
     Returns
     -------
@@ -796,26 +991,32 @@ def evaluate_sequence(spec, tracker_names, opts=None, progress=None):
         progress(expected)
         return out
     runs = {}
-    for name in tracker_names:
-        try:
-            runs[name] = _Run(name, build_tracker(name, opts))
-        except Exception as e:
-            runs[name] = _Run(name, error=f"{name}: {type(e).__name__}: {e}")
-    views = _Views(frame)
-    for run in runs.values():
-        run.start(views, seq.box(0))
-    progress(1)
-    for k in range(1, n):
-        try:
-            frame = seq.frame(k)
-        except SequenceError as e:
-            out["errors"].append(f"{e} (frame {k + 1} of {n}; the sequence is not scored)")
-            progress(max(0, expected - k))
-            return out
+    try:
+        for name in tracker_names:
+            try:
+                runs[name] = _Run(name, build_tracker(name, opts))
+            except Exception as e:
+                runs[name] = _Run(name, error=f"{name}: {type(e).__name__}: {e}")
+            if raw and isinstance(runs[name].adapter, ModelAdapter):
+                runs[name].adapter.raw = True
         views = _Views(frame)
         for run in runs.values():
-            run.step(views, k)
+            run.start(views, seq.box(0))
         progress(1)
+        for k in range(1, n):
+            try:
+                frame = seq.frame(k)
+            except SequenceError as e:
+                out["errors"].append(f"{e} (frame {k + 1} of {n}; the sequence is not scored)")
+                progress(max(0, expected - k))
+                return out
+            views = _Views(frame)
+            for run in runs.values():
+                run.step(views, k)
+            progress(1)
+    finally:
+        for run in runs.values():
+            run.close()
     if expected > n:
         progress(expected - n)
     out["ground_truth"] = gt.tolist()
@@ -836,37 +1037,42 @@ def _worker_init(q, cv_threads):
         cv2.setNumThreads(int(cv_threads))
 
 
-def _worker(spec, names, opts):
+def _worker(spec, names, opts, raw=False):
     def progress(n):
         if n:
             _QUEUE.put(n)
     try:
-        return evaluate_sequence(spec, names, opts, progress)
+        return evaluate_sequence(spec, names, opts, progress, raw)
     except Exception as e:      # a bug must not take the other sequences down
         return dict(name=spec.name, group=spec.group, source=spec.describe(),
                     errors=[f"sequence {spec.name}: internal error {type(e).__name__}: {e}\n"
                             f"{traceback.format_exc()}"])
 
 
-def _run_all(specs, names, opts, jobs, progress):
+def _run_all(specs, names, opts, jobs, progress, rtl=()):
+    """Every spec with ``names``, and every ``rtl`` spec (the RTL check) with
+    the RTL and its reference; returns the outputs, ``specs`` then ``rtl``."""
     from tqdm import tqdm
-    total = sum(s.expected_frames() for s in specs)
+    tasks = [(s, list(names), False) for s in specs] + \
+        [(s, [RTL_REFERENCE, RTL_NAME], True) for s in rtl]
+    total = sum(t[0].expected_frames() for t in tasks)
     bar = tqdm(total=total, unit="frame", desc="eval", disable=not progress, smoothing=0.05)
     # Expensive sequences first, so the last job to finish is a short one.
-    order = sorted(range(len(specs)), key=lambda i: -_cost(specs[i]))
-    out = [None] * len(specs)
+    order = sorted(range(len(tasks)), key=lambda i: -_cost(tasks[i][0], tasks[i][2]))
+    out = [None] * len(tasks)
     try:
-        if jobs <= 1 or len(specs) <= 1:
+        if jobs <= 1 or len(tasks) <= 1:
             for i in order:
-                bar.set_postfix_str(specs[i].name)
-                out[i] = evaluate_sequence(specs[i], names, opts, bar.update)
+                bar.set_postfix_str(tasks[i][0].name)
+                out[i] = evaluate_sequence(*tasks[i][:2], opts, bar.update, tasks[i][2])
         else:
             # spawn, not fork: OpenCV's thread pool does not survive a fork.
             ctx = mp.get_context("spawn")
             q = ctx.Queue()
-            with ctx.Pool(min(jobs, len(specs)), initializer=_worker_init,
+            with ctx.Pool(min(jobs, len(tasks)), initializer=_worker_init,
                           initargs=(q, opts.cv_threads)) as pool:
-                pending = {i: pool.apply_async(_worker, (specs[i], names, opts)) for i in order}
+                pending = {i: pool.apply_async(_worker, (tasks[i][0], tasks[i][1], opts,
+                                                         tasks[i][2])) for i in order}
                 while pending:
                     try:
                         bar.update(q.get(timeout=0.2))
@@ -874,7 +1080,7 @@ def _run_all(specs, names, opts, jobs, progress):
                         pass
                     for i in [i for i, r in pending.items() if r.ready()]:
                         out[i] = pending.pop(i).get()
-                        bar.set_postfix_str(specs[i].name)
+                        bar.set_postfix_str(tasks[i][0].name)
                 while True:
                     try:
                         bar.update(q.get_nowait())
@@ -885,10 +1091,13 @@ def _run_all(specs, names, opts, jobs, progress):
     return out
 
 
-def _cost(spec):
+def _cost(spec, rtl=False):
+    if rtl:     # a co-simulation: longer than any sequence of the models
+        w, h = (spec.config.width, spec.config.height) if spec.kind == "synthetic" else (1, 1)
+        return 1e9 + spec.expected_frames() * w * h
     if spec.kind == "synthetic":
-        return spec.config.frames * spec.config.width * spec.config.height / 1e5 + \
-            spec.config.frames
+        n = spec.expected_frames()
+        return n * spec.config.width * spec.config.height / 1e5 + n
     return spec.expected_frames()
 
 
@@ -938,8 +1147,10 @@ def _resolution_summary(seqs, meta):
     return out
 
 
-def aggregate(outputs, tracker_names, unavailable, sweep=(), opts=None, extra=None):
-    """results.json from the per-sequence outputs of :func:`evaluate_sequence`."""
+def aggregate(outputs, tracker_names, unavailable, sweep=(), opts=None, extra=None,
+              rtl_outputs=(), rtl_requested=()):
+    """results.json from the per-sequence outputs of :func:`evaluate_sequence`
+    (``rtl_outputs``: those of the RTL check sequences ``rtl_requested``)."""
     opts = opts or EvalOptions()
     meta = {}
     errors = []
@@ -980,6 +1191,8 @@ def aggregate(outputs, tracker_names, unavailable, sweep=(), opts=None, extra=No
     trackers = {}
     for name in tracker_names:
         spec = TRACKERS[name]
+        if name == RTL_NAME:
+            continue        # scored on the RTL check sequences only, below
         if name in unavailable:
             e = dict(available=False, error=unavailable[name],
                      mean=dict(precision_20=None, auc=None, fps=None), sequences={})
@@ -1023,7 +1236,192 @@ def aggregate(outputs, tracker_names, unavailable, sweep=(), opts=None, extra=No
         res["psr_sweep"] = psr_sweep
     if extra:
         res.update(extra)
+    if RTL_NAME in tracker_names:
+        entry, check = rtl_results(rtl_outputs, unavailable.get(RTL_NAME), rtl_requested,
+                                   opts, trackers)
+        _put_rtl(res, entry, check)
     return res
+
+
+# -- the RTL check -------------------------------------------------------------
+
+def _seq_base(name):
+    """``Car4[:40]`` -> ``Car4``."""
+    return name.split("[:")[0]
+
+
+def _frame_clocks(size):
+    """Clocks per frame of the raster the test bench streams at ``size``
+    (4 pixels a clock with blanking; ``sim.rtl_run``'s timing), or None."""
+    try:
+        from .rtl_run import _timing
+        h_total, v_total = _timing(int(size[0]), int(size[1]))
+    except Exception:
+        return None
+    return h_total * v_total // 4
+
+
+def _min_frame_clocks():
+    """The bench's least clocks a frame below 1080p (``sim.rtl_run``)."""
+    try:
+        from .rtl_run import MIN_FRAME_CLOCKS
+        return int(MIN_FRAME_CLOCKS)
+    except Exception:
+        return 300_000
+
+
+def _box_diff(a, b):
+    return max(abs(float(x) - float(y)) for x, y in zip(a, b))
+
+
+def _compare_rtl(o, main_trackers=None):
+    """One RTL check sequence: ``mosse4k-rtl`` against ``mosse4k-hw`` frame
+    by frame. Returns ``(check_entry, rtl_score or None)``."""
+    d = dict(source=o["source"], frames=o.get("frames"), size=o.get("size"),
+             attributes=o.get("attributes", []), errors=list(o["errors"]),
+             wall_s=o.get("wall_s"), evaluated="trackers" in o, compared_frames=0,
+             rtl_failed_frames=None, rtl_model_position_mismatches=None,
+             rtl_model_psr_mismatches=None, rtl_model_update_mismatches=None,
+             first_mismatch_frame=None, max_position_diff_px=None, cycles_per_frame=[],
+             cycles=None, frame_clocks=(_frame_clocks(o["size"]) if o.get("size") else None),
+             model_equals_main_run=None, agree=False)
+    if "trackers" not in o:
+        return d, None
+    gt = o["ground_truth"]
+    n = len(gt)
+    rt, mt = o["trackers"][RTL_NAME], o["trackers"][RTL_REFERENCE]
+    for t in (rt, mt):
+        d["errors"] += t["errors"]
+    s_rtl, s_ref = _score(rt, gt), _score(mt, gt)
+    s_rtl["init_seconds"] = rt.get("init_seconds")
+    s_rtl["sim_fps"] = ((n - 1) / (rt["seconds"] - rt.get("init_seconds", 0.0))
+                        if rt["seconds"] - rt.get("init_seconds", 0.0) > 0 and n > 1 else None)
+    r_steps = rt.get("steps") or []
+    m_steps = mt.get("steps") or []
+    r_steps = r_steps + [None] * (n - 1 - len(r_steps))
+    m_steps = m_steps + [None] * (n - 1 - len(m_steps))
+    pos = psr = upd = 0
+    failed = 0
+    first = None
+    diffs = []
+    for k in range(1, n):
+        r, m = r_steps[k - 1], m_steps[k - 1]
+        if r is None or m is None:
+            failed += r is None
+            continue
+        d["compared_frames"] += 1
+        diff = _box_diff(rt["boxes"][k], mt["boxes"][k])
+        diffs.append(diff)
+        bad = False
+        if diff > 1e-6:
+            pos += 1
+            bad = True
+        if r["psr"] != m["psr"]:
+            psr += 1
+            bad = True
+        if r["updated"] != m["updated"]:
+            upd += 1
+            bad = True
+        if bad and first is None:
+            first = k + 1
+    cycles = [st["cycles"] for st in r_steps if st and st.get("cycles") is not None]
+    d.update(rtl_failed_frames=failed, cycles_per_frame=cycles,
+             cycles=(dict(min=min(cycles), max=max(cycles), mean=float(np.mean(cycles)))
+                     if cycles else None),
+             rtl_psr_q16=[st["psr"] if st else None for st in r_steps],
+             model_psr_q16=[st["psr"] if st else None for st in m_steps],
+             rtl_updated=[st["updated"] if st else None for st in r_steps],
+             model_updated=[st["updated"] if st else None for st in m_steps],
+             rtl=dict((k, s_rtl[k]) for k in ("precision_20", "auc", "failures", "fps",
+                                               "seconds", "init_seconds", "sim_fps",
+                                               "resolution")),
+             model=dict((k, s_ref[k]) for k in ("precision_20", "auc", "failures", "fps",
+                                                 "seconds", "resolution")),
+             rtl_gated_frames=rt.get("gated_frames"), model_gated_frames=mt.get("gated_frames"),
+             rtl_boxes=rt["boxes"], model_boxes=mt["boxes"])
+    if d["compared_frames"]:
+        d.update(rtl_model_position_mismatches=pos, rtl_model_psr_mismatches=psr,
+                 rtl_model_update_mismatches=upd, first_mismatch_frame=first,
+                 max_position_diff_px=max(diffs))
+    d["agree"] = bool(d["compared_frames"] == n - 1 and n > 1 and pos == psr == upd == 0)
+    # The reference is the evaluated tracker: its boxes equal the first N of
+    # its run on the whole sequence (when that sequence was evaluated too).
+    main = ((main_trackers or {}).get(RTL_REFERENCE) or {}).get("sequences", {}).get(
+        _seq_base(o["name"]))
+    if main and "boxes" in main and len(main["boxes"]) >= n:
+        d["model_equals_main_run"] = all(_box_diff(a, b) <= 1e-9
+                                         for a, b in zip(main["boxes"][:n], mt["boxes"]))
+    s_rtl["check"] = o["name"]
+    return d, s_rtl
+
+
+def rtl_results(rtl_outputs, unavailable=None, requested=(), opts=None, main_trackers=None):
+    """The ``mosse4k-rtl`` tracker entry and the ``rtl_check`` section of
+    results.json from the outputs of the RTL check sequences.
+
+    ``unavailable``: why the RTL could not run (then nothing was run).
+    """
+    opts = opts or EvalOptions()
+    spec = TRACKERS[RTL_NAME]
+    check = dict(status=unavailable or "available", reference=RTL_REFERENCE,
+                 psr_threshold=opts.psr_threshold, requested=list(requested), sequences={},
+                 errors=[])
+    if unavailable:
+        entry = dict(available=False, error=unavailable,
+                     mean=dict(precision_20=None, auc=None, fps=None), sequences={})
+        check["errors"].append(unavailable)
+    else:
+        seqs = {}
+        for o in rtl_outputs:
+            d, sc = _compare_rtl(o, main_trackers)
+            check["sequences"][o["name"]] = d
+            check["errors"] += [e if e.startswith("sequence ") else f"sequence {o['name']}: {e}"
+                                for e in d["errors"]]
+            if sc is not None:
+                seqs[o["name"]] = sc
+        done = [d for d in check["sequences"].values() if d["compared_frames"]]
+        # The simulation's speed: tracked frames over update time, of the runs
+        # that got through (a failed start-up has no update time to speak of).
+        ran = [sc for k, sc in seqs.items() if check["sequences"][k]["compared_frames"]]
+        tracked = sum(sc["frames"] - 1 for sc in ran)
+        upd_s = sum(sc["seconds"] - (sc.get("init_seconds") or 0.0) for sc in ran)
+        res = sorted({sc["resolution"] for sc in seqs.values() if sc.get("resolution")})
+        entry = dict(available=True, check_only=True, mean=_mean_of(seqs.values()), groups={},
+                     attributes={}, resolution=({"rtl check": ", ".join(res)} if res else {}),
+                     sequences=seqs,
+                     gated_frames=sum(sc.get("gated_frames", 0) for sc in seqs.values()),
+                     sim_fps=(tracked / upd_s if upd_s > 0 else None),
+                     init_s=[sc.get("init_seconds") for sc in seqs.values()])
+        for key in ("rtl_model_position_mismatches", "rtl_model_psr_mismatches",
+                    "rtl_model_update_mismatches", "compared_frames", "rtl_failed_frames"):
+            entry[key] = sum(d[key] for d in done) if done else None
+        check["agree"] = bool(check["sequences"]) and all(
+            d["agree"] for d in check["sequences"].values())
+        for key in ("rtl_model_position_mismatches", "rtl_model_psr_mismatches",
+                    "rtl_model_update_mismatches", "compared_frames"):
+            check[key] = entry[key]
+    entry.update(family=spec.family, description=spec.description,
+                 psr_threshold=opts.psr_threshold, **{HW_FPS_KEY: HW_FPS})
+    return entry, check
+
+
+def _put_rtl(results, entry, check):
+    """Put the RTL entry (in registry order) and the check into ``results``,
+    replacing an earlier check's entry and errors."""
+    old = results.get("rtl_check") or {}
+    old_errs = set(old.get("errors", []))
+    old_entry = results["trackers"].get(RTL_NAME) or {}
+    if old_entry.get("error"):
+        old_errs.add(old_entry["error"])
+    results["errors"] = [e for e in results.get("errors", []) if e not in old_errs]
+    results["errors"] += check["errors"]
+    trackers = dict(results["trackers"])
+    trackers[RTL_NAME] = entry
+    order = list(TRACKERS)
+    results["trackers"] = dict(sorted(trackers.items(), key=lambda kv: (
+        order.index(kv[0]) if kv[0] in order else len(order))))
+    results["rtl_check"] = check
+    results.setdefault("run", {})["rtl_status"] = check["status"]
 
 
 def _loadavg():
@@ -1035,13 +1433,17 @@ def _loadavg():
         return None
 
 
-def run_evaluation(specs, tracker_names, opts=None, jobs=1, sweep=(), progress=True):
+def run_evaluation(specs, tracker_names, opts=None, jobs=1, sweep=(), progress=True,
+                   rtl_specs=(), rtl_errors=()):
     """Evaluate ``tracker_names`` on ``specs``; returns the results dict.
 
     Trackers that cannot run here (:class:`TrackerUnavailable`) are recorded
     with their error and the others run. ``sweep`` (pairs ``(threshold,
     hold)``) adds ``mosse4k-hw@psr=T[+hold]`` runs, reported under
     ``psr_sweep`` together with ``mosse4k-hw`` and ``mosse4k-hw-nogate``.
+    ``mosse4k-rtl`` runs on ``rtl_specs`` only (the RTL check), together
+    with ``mosse4k-hw``; ``rtl_errors`` are RTL check sequences that could
+    not be resolved (recorded).
     """
     opts = opts or EvalOptions()
     unavailable = {}
@@ -1049,13 +1451,20 @@ def run_evaluation(specs, tracker_names, opts=None, jobs=1, sweep=(), progress=T
         why = check_tracker(name, opts)
         if why:
             unavailable[name] = why
-    run_names = [n for n in tracker_names if n not in unavailable]
+    run_names = [n for n in tracker_names if n not in unavailable and n != RTL_NAME]
+    rtl_run = list(rtl_specs) if RTL_NAME in tracker_names and RTL_NAME not in unavailable \
+        else []
     sweep = sorted(set((float(t), bool(h)) for t, h in sweep))
     run_names += [sweep_name(t, h) for t, h in sweep]
     load0 = _loadavg()
     t0 = time.perf_counter()
-    outputs = _run_all(specs, run_names, opts, jobs, progress) if run_names else [
-        evaluate_sequence(s, [], opts) for s in specs]
+    if run_names:
+        outputs = _run_all(specs, run_names, opts, jobs, progress, rtl_run)
+    else:
+        outputs = [evaluate_sequence(s, [], opts) for s in specs] + (
+            _run_all([], [], opts, jobs, progress, rtl_run) if rtl_run else [])
+    outputs, rtl_outputs = outputs[:len(specs)], outputs[len(specs):]
+    rtl_outputs += [_unresolved(e) for e in rtl_errors]
     wall = time.perf_counter() - t0
     extra = dict(run=dict(
         date=datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
@@ -1065,7 +1474,43 @@ def run_evaluation(specs, tracker_names, opts=None, jobs=1, sweep=(), progress=T
         machine=platform.machine(), psr_threshold=opts.psr_threshold,
         rtl_status=check_tracker("mosse4k-rtl", opts) or "available",
         nanotrack_dir=opts.nanotrack_dir, scales=dict(opts.scales)))
-    return aggregate(outputs, tracker_names, unavailable, sweep, opts, extra)
+    return aggregate(outputs, tracker_names, unavailable, sweep, opts, extra, rtl_outputs,
+                     [s.name for s in rtl_specs] + [e[0] for e in rtl_errors])
+
+
+def _unresolved(item):
+    """The output of an RTL check sequence that names no known sequence."""
+    name, why = item
+    return dict(name=name, group="rtl", source=dict(kind="unknown", request=name),
+                errors=[f"sequence {name}: {why}"])
+
+
+def run_rtl_check(rtl_specs, opts=None, jobs=1, progress=True, rtl_errors=(),
+                  main_trackers=None):
+    """Only the RTL check: ``(entry, check)`` as :func:`rtl_results` gives
+    them, plus the wall time under ``check["wall_s"]``."""
+    opts = opts or EvalOptions()
+    why = check_tracker(RTL_NAME, opts)
+    load0 = _loadavg()
+    t0 = time.perf_counter()
+    outputs = [] if why else _run_all([], [], opts, jobs, progress, list(rtl_specs))
+    outputs += [_unresolved(e) for e in rtl_errors]
+    entry, check = rtl_results(outputs, why, [s.name for s in rtl_specs] +
+                               [e[0] for e in rtl_errors], opts, main_trackers)
+    check.update(wall_s=time.perf_counter() - t0, jobs=jobs,
+                 loadavg=dict(start=load0, end=_loadavg()))
+    return entry, check
+
+
+def merge_rtl_check(results, entry, check, argv=None):
+    """``results`` (a loaded results.json) with the RTL check replaced by
+    ``entry`` / ``check`` (from :func:`run_rtl_check`); modified in place and
+    returned."""
+    _put_rtl(results, entry, check)
+    check["merged"] = dict(
+        date=datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+        argv=list(argv) if argv is not None else None)
+    return results
 
 
 # ----------------------------------------------------------------------------
@@ -1080,7 +1525,10 @@ _STYLE = {"mosse4k-hw": ("#d62728", "-", 2.4), "mosse4k-hw-nogate": ("#ff7f0e", 
 
 
 def _available(results):
-    return [n for n, t in results["trackers"].items() if t.get("available")]
+    """Trackers run on the evaluation's sequences (not ``mosse4k-rtl``, which
+    is scored on the RTL check sequences only)."""
+    return [n for n, t in results["trackers"].items()
+            if t.get("available") and not t.get("check_only")]
 
 
 def _curves(results, name, seq_names):
@@ -1206,6 +1654,33 @@ def _fps(v):
     return f"{v:.0f}" if v >= 10 else f"{v:.1f}"
 
 
+def _sim_fps(v):
+    """A simulation's frames per second (often well below 1)."""
+    if v is None:
+        return "–"
+    return _fps(v) if v >= 10 else f"{v:#.2g}"
+
+
+def _sim_speeds(t, sentence=False):
+    """``mosse4k-rtl``'s simulation speed per frame size (a table cell, or
+    with ``sentence`` the words "X fps at WxH and Y fps at WxH")."""
+    by_res = {}
+    for sc in t.get("sequences", {}).values():
+        if sc.get("sim_fps"):
+            by_res.setdefault(sc.get("resolution"), []).append(sc)
+    if not by_res:
+        return "–"
+    parts = []
+    for res, scs in sorted(by_res.items(), key=lambda kv: [int(x) for x in
+                                                           (kv[0] or "0x0").split("x")]):
+        frames = sum(sc["frames"] - 1 for sc in scs)
+        secs = sum(sc["seconds"] - (sc.get("init_seconds") or 0.0) for sc in scs)
+        parts.append(f"{_sim_fps(frames / secs)}{' fps' if sentence else ''} at {res}")
+    if sentence:
+        return " and ".join(parts)
+    return ", ".join(parts) + " (simulation)"
+
+
 def _cell(s):
     return f"{_f(s['precision_20'])} / {_f(s['auc'])}" if s else "–"
 
@@ -1231,6 +1706,13 @@ def summary_table(results):
         t = results["trackers"][n]
         if not t.get("available"):
             lines.append(f"| {n} | not run: {t['error']} |" + " |" * (len(head) - 2))
+            continue
+        if t.get("check_only"):
+            seqs = ", ".join(t["sequences"]) or "none"
+            row = [f"`{n}`", f"RTL check only ({seqs}): see below"] + ["–"] * len(groups) + \
+                [str(t["mean"].get("failures", 0)), _sim_speeds(t),
+                 _fps(t.get(HW_FPS_KEY)), _res_text(t)]
+            lines.append("| " + " | ".join(row) + " |")
             continue
         m = t["mean"]
         row = [f"`{n}`", _cell(m)] + [_cell(t["groups"].get(g)) for g in groups] + \
@@ -1275,6 +1757,131 @@ def attribute_table(results):
                                        + _bold_best(cells, [m and m["auc"] for m in ms]))
                      + " |")
     return "\n".join(lines)
+
+
+def _int(v):
+    return "–" if v is None else f"{v:,}"
+
+
+def _cycles_text(c):
+    if not c:
+        return "–"
+    if c["min"] == c["max"]:
+        return f"{c['min']:,}"
+    return f"{c['min']:,}–{c['max']:,}"
+
+
+def rtl_table(results):
+    """The RTL check: per sequence the RTL and the model on the same frames."""
+    chk = results.get("rtl_check")
+    if not chk or not chk.get("sequences"):
+        return ""
+    head = ["sequence", "tracked frames", "size", f"`{RTL_NAME}` P@20 / AUC",
+            f"`{RTL_REFERENCE}` P@20 / AUC", "position mismatches", "PSR mismatches",
+            "update mismatches", "cycles / frame (CYCLES)", "frame period (clocks)",
+            "simulation s / frame", "start-up s"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for name, d in chk["sequences"].items():
+        if not d.get("evaluated"):
+            why = (d.get("errors") or ["not run"])[0].splitlines()[0]
+            lines.append(f"| {name} | not run: {why} |" + " |" * (len(head) - 2))
+            continue
+        r, m = d["rtl"], d["model"]
+        size = f"{d['size'][0]}x{d['size'][1]}"
+        per = (1 / r["sim_fps"]) if r.get("sim_fps") else None
+        tracked = f"{d['compared_frames']} of {d['frames'] - 1}"
+        lines.append("| " + " | ".join([
+            name, tracked, size, _cell(r), _cell(m), _int(d["rtl_model_position_mismatches"]),
+            _int(d["rtl_model_psr_mismatches"]), _int(d["rtl_model_update_mismatches"]),
+            _cycles_text(d.get("cycles")), _int(d.get("frame_clocks")),
+            _f(per, 1), _f(r.get("init_seconds"), 0)]) + " |")
+    return "\n".join(lines)
+
+
+def rtl_summary(results):
+    """One honest paragraph on the RTL check's outcome ("" without a check)."""
+    chk = results.get("rtl_check")
+    if not chk:
+        return ""
+    if chk.get("status") != "available":
+        return (f"`{RTL_NAME}` did not run: {chk['status']}. The rest of the page is the "
+                f"bit-exact model's.")
+    done = {k: d for k, d in chk["sequences"].items() if d.get("compared_frames")}
+    if not done:
+        return (f"`{RTL_NAME}` was available but no RTL check sequence was compared "
+                f"(see the errors).")
+    n = sum(d["compared_frames"] for d in done.values())
+    names = ", ".join(done)
+    bad = {k: d for k, d in done.items() if d["rtl_model_position_mismatches"]
+           or d["rtl_model_psr_mismatches"] or d["rtl_model_update_mismatches"]}
+    failed = sum(d["rtl_failed_frames"] or 0 for d in done.values())
+    if not bad:
+        text = (f"On all {n} tracked frames compared ({names}) the RTL's position, its PSR "
+                f"(the Q16.16 value of the PSR register, compared as an integer) and its "
+                f"update decision equal those of `{RTL_REFERENCE}`, frame by frame.")
+    else:
+        k, d = next(iter(bad.items()))
+        text = (f"The RTL does **not** equal the model on every frame: over {n} tracked "
+                f"frames ({names}) the position differs on "
+                f"{sum(d['rtl_model_position_mismatches'] for d in done.values())}, the PSR "
+                f"on {sum(d['rtl_model_psr_mismatches'] for d in done.values())} and the "
+                f"update decision on {sum(d['rtl_model_update_mismatches'] for d in done.values())}"
+                f" frame(s), the first at frame {d['first_mismatch_frame']} of {k}.")
+    if failed:
+        text += f" On {failed} frame(s) the RTL gave no result (see the errors)."
+    skipped = [k for k, d in chk["sequences"].items() if not d.get("compared_frames")]
+    if skipped:
+        text += f" Not compared: {', '.join(skipped)} (see the errors)."
+    same = [k for k, d in done.items() if d.get("model_equals_main_run") is True]
+    differ = [k for k, d in done.items() if d.get("model_equals_main_run") is False]
+    if same:
+        text += (f" The model's boxes on {', '.join(same)} are also the first boxes of "
+                 f"`{RTL_REFERENCE}`'s run{'s' if len(same) > 1 else ''} on the whole "
+                 f"sequence{'s' if len(same) > 1 else ''} in the tables above"
+                 + (", so there the evaluated numbers are the hardware's." if not bad else "."))
+    if differ:
+        text += (f" Note: on {', '.join(differ)} the model's boxes differ from the first "
+                 f"boxes of `{RTL_REFERENCE}`'s run on the whole sequence (another "
+                 f"threshold or version of the model?), so there the check does not tie to "
+                 f"the tables above.")
+    return text
+
+
+def rtl_cycles_text(results):
+    """The cycles and rates sentence of the RTL check ("" without one)."""
+    chk = results.get("rtl_check") or {}
+    t = results["trackers"].get(RTL_NAME) or {}
+    rows = [(k, d) for k, d in (chk.get("sequences") or {}).items() if d.get("cycles")]
+    if not rows:
+        return ""
+    parts = []
+    for k, d in rows:
+        c, clocks = d["cycles"], d.get("frame_clocks")
+        share = f", {100 * c['max'] / clocks:.1f} % of the {clocks:,} clocks of a frame " \
+            f"period of the bench's {d['size'][0]}x{d['size'][1]} raster" if clocks else ""
+        parts.append(f"{k}: {_cycles_text(c)} clocks{share}")
+    sim = t.get("sim_fps")
+    fits = all(d.get("frame_clocks") and d["cycles"]["max"] < d["frame_clocks"]
+               for _, d in rows)
+    small = any(d["size"][1] < 1080 for _, d in rows)
+    text = ("The CYCLES register (clocks from the start to the end of a frame's processing) "
+            "read " + "; ".join(parts) + ". " +
+            (f"(Below 1080p the bench pads the vertical blanking to at least "
+             f"{_min_frame_clocks():,} clocks a frame so that a frame's processing fits in "
+             f"it; 4K60 needs no padding.) " if small else "") +
+            ("Processing ends within the frame period, and the PL tracks one frame per "
+             "input frame, so the hardware's rate is that of its input: " if fits else
+             "Processing does **not** always end within the frame period; at one frame per "
+             "input frame the hardware's nominal rate is ") +
+            f"{HW_CLOCK_HZ / 1e6:g} MHz / {HW_CYCLES_PER_FRAME:,} clocks = "
+            f"{HW_FPS:.0f} fps for 3840x2160p60.")
+    if sim:
+        text += (f" The simulation ran at {_sim_speeds(t, sentence=True)} "
+                 f"(Verilator, one process a sequence; the start-up column is the "
+                 f"co-simulation's start and the PS's initialisation, plus the Verilator build "
+                 f"when there was none yet for the frame size): the speed of the simulator on "
+                 f"this machine, not of the design.")
+    return text
 
 
 def sweep_table(results):
@@ -1406,6 +2013,10 @@ def render_markdown(results, img_prefix=None):
              "## Per attribute", "", attribute_table(results), ""]
     if results.get("psr_sweep"):
         parts += ["## PSR gate sweep (`mosse4k-hw`)", "", sweep_table(results), ""]
+    if results.get("rtl_check"):
+        parts += [f"## RTL check (`{RTL_NAME}` against `{RTL_REFERENCE}`)", "",
+                  rtl_table(results), "", rtl_summary(results), "", rtl_cycles_text(results),
+                  ""]
     parts += ["## Errors", "", error_list(results), ""]
     return "\n".join(parts)
 
@@ -1834,14 +2445,20 @@ def render_docs(results, img_files, img_dir_rel="img"):
         if n in ("mosse4k-hw", "mosse4k-float"):
             extra = f" (PSR threshold {thr:g})"
         if n == "mosse4k-rtl":
-            extra = f" – {rtl if rtl == 'available' else 'not run: ' + rtl}"
+            chk = results.get("rtl_check")
+            if rtl != "available":
+                extra = f" – not run: {rtl}"
+            elif chk and any(d.get("evaluated") for d in chk.get("sequences", {}).values()):
+                extra = " – run on " + ", ".join(k for k, d in chk["sequences"].items()
+                                                  if d.get("evaluated"))
         parts.append(f"| `{n}` | {s.family} | {s.description}{extra} |")
     parts += [
         "",
         "`mosse4k-float` uses the same PSR gate as `mosse4k-hw`, so the pair differs "
-        "only in arithmetic. `mosse4k-rtl` is opt-in (`--trackers ... mosse4k-rtl`): "
-        "it runs the emitted RTL cycle by cycle, orders of magnitude slower than the "
-        "model. Every tracker is deterministic run to run except OpenCV's MIL, whose "
+        "only in arithmetic. `mosse4k-rtl` simulates the emitted RTL cycle by cycle, "
+        "orders of magnitude slower than the model, so it runs only on the short RTL "
+        "check sequences (below), not on the sequences of the tables. Every tracker is "
+        "deterministic run to run except OpenCV's MIL, whose "
         "sampling generator is internal to OpenCV (`cv2.setRNGSeed` does not reach it): "
         "its row changes a little from one run to the next.", "",
         "## Sequences", "",
@@ -1871,6 +2488,7 @@ def render_docs(results, img_files, img_dir_rel="img"):
     for a in PLOT_ATTRIBUTES:
         if f"attr_{a}.png" in img_files:
             parts += [img(f"attr_{a}.png", a.replace("_", " ")), ""]
+    parts += _rtl_docs(results)
     parts += ["## The PSR update gate", ""]
     if sweep:
         parts += [
@@ -1900,6 +2518,49 @@ def render_docs(results, img_files, img_dir_rel="img"):
               ANALYSIS.format_map(f), "",
               "## Errors recorded in this run", "", error_list(results), ""]
     return "\n".join(p for p in parts if p is not None)
+
+
+def _rtl_docs(results):
+    """The RTL check section of docs/evaluation.md (nothing without a check)."""
+    chk = results.get("rtl_check")
+    if not chk:
+        return []
+    parts = [f"## The RTL against the model (`{RTL_NAME}`)", "",
+             f"`{RTL_NAME}` is the emitted Verilog of the whole design (`mosse_tracker`: "
+             "video front end, tracker core, register file) under Verilator, driven by the "
+             "system test bench (`RtlTracker` in `sim/rtl_run.py`, `cocotb_tests/"
+             "system_tb.py`): every frame streams into the video input at 4 pixels a clock "
+             "with the blanking of a raster of its size (CTA-861 4400 x 2250 at 4K), and "
+             "the PS's work, initialising the filter and reading the result registers after "
+             "the interrupt, runs over AXI4-Lite as the PS does it. It takes seconds to a "
+             "minute of simulation a frame (the table), so it runs only on the short RTL check "
+             "sequences below (`--rtl-sequences`; `NAME[:N]` is the first N frames of "
+             f"NAME), with `{RTL_REFERENCE}` on the same frames as the reference. Neither "
+             "run counts in the tables above; the RTL's own P@20 / AUC on these few frames "
+             "only shows that it tracks, not how well (that is the model's row).", ""]
+    if chk.get("status") != "available":
+        parts += [rtl_summary(results), ""]
+        return parts
+    parts += [rtl_table(results), "", rtl_summary(results), ""]
+    if chk.get("agree"):
+        parts += ["This is agreement on these frames, not a proof that the two agree on every "
+                  "input: it shows that on this content, from the PS's initialisation on, the "
+                  "Verilog computes what the bit-exact model the rest of this page evaluates "
+                  "computes (the system test of `make test`, `cocotb_tests/test_system.py`, "
+                  "checks a few 4K frames the same way).", ""]
+    parts += [rtl_cycles_text(results), ""]
+    merged = chk.get("merged")
+    if merged:
+        la = chk.get("loadavg") or {}
+        load = (f"; load average {la['start']:g} at the start and {la.get('end', 0):g} at "
+                f"the end with {chk.get('jobs', 1)} co-simulation(s) of our own, so a higher "
+                f"load means other work shared the cores and the simulation speed is low"
+                if la.get("start") is not None else "")
+        parts += [f"The RTL check ran on {merged.get('date', '?')}, after the rest of the "
+                  f"evaluation, and was merged into its results (`python -m sim.eval "
+                  f"--from-results build/eval/results.json --rtl-merge ...`; "
+                  f"{chk.get('wall_s', 0) / 60:.1f} min wall time{load}).", ""]
+    return parts
 
 
 def _load_text(run):
@@ -1953,9 +2614,10 @@ def build_parser():
                     help=f"synthetic sequences (default: the whole suite); known: "
                          f"{', '.join(synthetic_names())}")
     ap.add_argument("--no-synthetic", action="store_true", help="no synthetic sequences")
-    ap.add_argument("--trackers", nargs="+", default=default, metavar="NAME",
+    ap.add_argument("--trackers", nargs="+", default=None, metavar="NAME",
                     help=f"trackers (default: {' '.join(default)}); known: "
-                         f"{', '.join(TRACKERS)}")
+                         f"{', '.join(TRACKERS)}; {RTL_NAME} runs on the RTL check "
+                         f"sequences only")
     ap.add_argument("--out", default=DEFAULT_OUT, help="output folder (default: build/eval)")
     ap.add_argument("--frames", type=int, default=None,
                     help="frames per sequence (synthetic: generated; OTB: the first N)")
@@ -1986,6 +2648,15 @@ def build_parser():
                          f"{' '.join(f'{t:g}' for t in HOLD_SWEEP)}; no values: none)")
     ap.add_argument("--scale", type=_parse_scale, action="append", default=[],
                     metavar="NAME=F", help="run tracker NAME on frames downscaled by F per axis")
+    ap.add_argument("--rtl-sequences", nargs="*", default=None, metavar="SEQ[:N]",
+                    help=f"RTL check: run {RTL_NAME} and {RTL_REFERENCE} on the first N "
+                         f"frames of these sequences (a sequence of the run, an OTB folder "
+                         f"name among --sequences, or a synthetic name; default on full "
+                         f"runs: {' '.join(DEFAULT_RTL_SEQUENCES)}; --quick or no values: "
+                         f"none)")
+    ap.add_argument("--rtl-frames", type=int, default=DEFAULT_RTL_FRAMES, metavar="N",
+                    help=f"frames of an --rtl-sequences entry without [:N] "
+                         f"(default {DEFAULT_RTL_FRAMES})")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                     help="worker processes, one sequence each (default: all cores)")
     ap.add_argument("--docs", default=None, metavar="PATH",
@@ -1993,6 +2664,9 @@ def build_parser():
     ap.add_argument("--from-results", default=None, metavar="JSON",
                     help="do not evaluate: redraw the plots, results.md and --docs from "
                          "this results.json of an earlier run")
+    ap.add_argument("--rtl-merge", action="store_true",
+                    help="with --from-results: run only the RTL check (--rtl-sequences) and "
+                         "merge it into those results, written to --out")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     return ap
 
@@ -2001,16 +2675,37 @@ def main(argv=None):
     """Command line; returns the results dict."""
     ap = build_parser()
     a = ap.parse_args(argv)
+    explicit_trackers = a.trackers is not None
+    if a.trackers is None:
+        a.trackers = [n for n, s in TRACKERS.items() if s.default]
+    if a.rtl_frames < 2:
+        ap.error(f"--rtl-frames {a.rtl_frames}: need at least 2")
+    rtl_items = a.rtl_sequences if a.rtl_sequences is not None else (
+        [] if a.quick else list(DEFAULT_RTL_SEQUENCES))
+    try:
+        for item in rtl_items:
+            parse_rtl_item(item, a.rtl_frames)
+    except ValueError as e:
+        ap.error(str(e))
+    if a.rtl_merge and not a.from_results:
+        ap.error("--rtl-merge needs --from-results JSON (the results to merge into)")
     if a.from_results:
         try:
             results = json.loads(pathlib.Path(a.from_results).read_text())
         except (OSError, ValueError) as e:
             ap.error(f"--from-results {a.from_results}: {e}")
+        if a.rtl_merge:
+            _merge_from_args(results, a, rtl_items, argv)
         return _write_all(results, a)
     bad = [t for t in a.trackers if t not in TRACKERS]
     if bad:
         ap.error(f"unknown tracker(s) {', '.join(bad)}; known: {', '.join(TRACKERS)}")
     trackers = list(dict.fromkeys(a.trackers))
+    if RTL_NAME in trackers and not rtl_items:
+        trackers.remove(RTL_NAME)
+        if explicit_trackers:
+            print(f"{RTL_NAME}: no RTL check sequences (--rtl-sequences; none by default "
+                  f"with --quick), not run", file=sys.stderr)
     for name, _ in a.scale:
         if name not in TRACKERS:
             ap.error(f"--scale: unknown tracker {name!r}; known: {', '.join(TRACKERS)}")
@@ -2070,10 +2765,36 @@ def main(argv=None):
     opts = EvalOptions(psr_threshold=a.psr_threshold, nanotrack_dir=a.nanotrack_dir,
                        scales=tuple(a.scale),
                        cv_threads=(max(1, cpu // jobs) if jobs > 1 else None))
-    results = run_evaluation(specs, trackers, opts, jobs=jobs, sweep=sweep,
-                             progress=not a.no_progress)
+    rtl_specs, rtl_errors = [], []
+    if RTL_NAME in trackers:
+        rtl_specs, rtl_errors = resolve_rtl_sequences(rtl_items, specs, otb, a.rtl_frames,
+                                                      width, height, a.seed_offset)
+    results = run_evaluation(specs, trackers, opts, jobs=min(a.jobs, len(specs) +
+                                                              len(rtl_specs)),
+                             sweep=sweep, progress=not a.no_progress, rtl_specs=rtl_specs,
+                             rtl_errors=rtl_errors)
     results["run"]["argv"] = list(sys.argv[1:] if argv is None else argv)
     return _write_all(results, a)
+
+
+def _merge_from_args(results, a, rtl_items, argv):
+    """``--from-results JSON --rtl-merge``: run the RTL check on sequences
+    resolved against the saved run (same sources, same PSR threshold) and
+    merge it into ``results``."""
+    run = results.get("run", {})
+    saved = [sp for sp in (_spec_from_meta(k, m) for k, m in results["sequences"].items()
+                           if m.get("evaluated")) if sp is not None]
+    otb = [pathlib.Path(p) for p in find_sequences(a.sequences)]
+    # The threshold of the saved run, so that the reference is its mosse4k-hw.
+    thr = run.get("psr_threshold", a.psr_threshold)
+    opts = EvalOptions(psr_threshold=thr, nanotrack_dir=a.nanotrack_dir)
+    specs, errors = resolve_rtl_sequences(rtl_items, saved, otb, a.rtl_frames, a.width,
+                                          a.height, a.seed_offset)
+    entry, check = run_rtl_check(specs, opts, jobs=max(1, min(a.jobs, len(specs))),
+                                 progress=not a.no_progress, rtl_errors=errors,
+                                 main_trackers=results["trackers"])
+    merge_rtl_check(results, entry, check, list(sys.argv[1:] if argv is None else argv))
+    return results
 
 
 def _write_all(results, a):

@@ -44,7 +44,8 @@ def run_system(*, sequence, frames, simulator="verilator", width=3840, height=21
     """
     from rtl.build import emit_top
     h_total, v_total = _timing(width, height)
-    build_name = name or "system"
+    # the frame size is a Verilog parameter of the bench: one build per size
+    build_name = f"{name or 'system'}_{width}x{height}"
     work = build_dir_for(build_name, simulator)
     work.mkdir(parents=True, exist_ok=True)
     top = emit_top(BUILD / build_name / "mosse_tracker.v")
@@ -184,16 +185,23 @@ class RtlTracker:
         self.pos = tuple(r["pos"])
         self.last = type("RtlStep", (), dict(cx=self.pos[0], cy=self.pos[1], psr=r["psr"],
                                             peak=r["peak"], updated=r["updated"],
-                                            cycles=r["cycles"]))()
+                                            cycles=r["cycles"], stalls=r["stalls"]))()
         return True, box_at(*self.pos, self.size)
 
     def close(self):
-        if self.proc is not None and self.proc.poll() is None:
-            (self.dir / "done").write_text("")
-            try:
-                self.proc.wait(timeout=120)
-            except Exception:
-                self.proc.kill()
+        """End the co-simulation and remove its run folder (raw frames)."""
+        import shutil
+        if self.proc is not None:
+            if self.proc.poll() is None:
+                (self.dir / "done").write_text("")
+                try:
+                    self.proc.wait(timeout=120)
+                except Exception:
+                    self.proc.kill()
+            ok = self.proc.returncode == 0
+            self.log.close()
+            if ok:
+                shutil.rmtree(self.dir, ignore_errors=True)  # keep it for the log on failure
         self.proc = None
 
     def __del__(self):

@@ -68,7 +68,8 @@ def run(tmp_path_factory):
             "--no-progress",
             "--docs", str(tmp / "docs" / "evaluation.md")]
     with pytest.MonkeyPatch.context() as mp:
-        # Whatever the state of the RTL harness, show the "not built" path.
+        # sim/rtl_run.py exists now; hide it to show the unavailable path (and
+        # so that no RTL check builds or runs the RTL here).
         mp.setitem(sys.modules, "sim.rtl_run", None)
         ev.main(argv)
     return out, json.loads((out / "results.json").read_text()), tmp
@@ -152,12 +153,19 @@ def test_bad_inputs_are_recorded_and_others_run(run):
 
 
 def test_rtl_unavailable_is_recorded(run):
-    _, r, _ = run
+    _, r, tmp = run
     t = r["trackers"]["mosse4k-rtl"]
     assert t["available"] is False
     assert "mosse4k-rtl needs the RTL co-simulation (sim/rtl_run.py), not built yet" in t["error"]
     assert t["sequences"] == {} and t["mean"]["auc"] is None
     assert any("sim/rtl_run.py" in e for e in r["errors"])
+    # the RTL check was requested (the defaults) but nothing of it ran
+    chk = r["rtl_check"]
+    assert chk["status"] == t["error"] and chk["sequences"] == {}
+    assert chk["requested"] == list(ev.DEFAULT_RTL_SEQUENCES)
+    assert not any("[:" in s for s in r["sequences"])     # no check sequence among the scored
+    doc = (tmp / "docs" / "evaluation.md").read_text()
+    assert "`mosse4k-rtl` did not run: mosse4k-rtl needs the RTL co-simulation" in doc
 
 
 def test_rtl_unavailable_message(monkeypatch):
@@ -166,6 +174,175 @@ def test_rtl_unavailable_message(monkeypatch):
     assert why.startswith("mosse4k-rtl needs the RTL co-simulation (sim/rtl_run.py)")
     with pytest.raises(ev.TrackerUnavailable, match="not built yet"):
         ev.build_tracker("mosse4k-rtl")
+
+
+def test_rtl_without_verilator_is_unavailable(monkeypatch):
+    import cocotb_tests.harness as harness
+    monkeypatch.setattr(harness, "have_simulator", lambda sim: False)
+    why = ev.check_tracker("mosse4k-rtl", ev.EvalOptions())
+    assert why.startswith("mosse4k-rtl: Verilator is not installed")
+
+
+def test_rtl_sequence_names():
+    assert ev.parse_rtl_item("Car4[:40]") == ("Car4", 40)
+    assert ev.parse_rtl_item("Car4:12") == ("Car4", 12)
+    assert ev.parse_rtl_item("Jogging-1", 7) == ("Jogging-1", 7)
+    with pytest.raises(ValueError, match="at least 2 frames"):
+        ev.parse_rtl_item("Car4[:1]")
+    specs, errors = ev.resolve_rtl_sequences(["Car4[:40]", "Car4-uw:5", "reef_haze[:8]",
+                                              "nope"], otb_paths=[CAR4])
+    assert [s.name for s in specs] == ["Car4[:40]", "Car4-uw[:5]", "reef_haze[:8]"]
+    assert [s.kind for s in specs] == ["otb", "otb-uw", "synthetic"]
+    assert specs[2].max_frames == 8 and specs[2].config == ev.SUITE["reef_haze"]
+    assert specs[2].expected_frames() == 8
+    assert errors == [("nope[:40]", errors[0][1])] and "no sequence 'nope'" in errors[0][1]
+    # cut from the whole sequence: the same frames as the evaluated one's
+    seq = specs[2].open()
+    assert len(seq) == 8 and len(seq.boxes()) == 8
+    assert np.array_equal(seq.boxes(), ev.Scene(ev.SUITE["reef_haze"]).boxes()[:8])
+
+
+# -- the RTL check with a stand-in for the RTL -----------------------------------
+
+class FakeRtl:
+    """RtlTracker's interface over the bit-exact model. On 360x240 frames
+    (Car4) it reports a wrong PSR on its 2nd update and a box 1 px off on its
+    3rd; it records every instance it closes."""
+
+    closed = []
+    fail_init = False
+    fail_update_at = None
+
+    def __init__(self, params=None, *, psr_threshold=0.0, simulator="verilator"):
+        from sim.model import FixedTracker
+        self.model = FixedTracker(psr_threshold=psr_threshold)
+        self.k = 0
+        self.last = None
+        self.closes = 0
+
+    def init(self, frame, box):
+        if self.fail_init:
+            raise RuntimeError("the RTL co-simulation ended (exit 1)")
+        self.model.init(frame, box)
+        self.wrong = frame.shape[1] == 360
+        self.pos, self.size = self.model.pos, self.model.size
+        return self
+
+    def update(self, frame):
+        self.k += 1
+        if self.k == self.fail_update_at:
+            raise TimeoutError("no result_2.json from the RTL")
+        ok, box = self.model.update(frame)
+        m = self.model.last
+        psr = m.psr + (1 if self.wrong and self.k == 2 else 0)
+        if self.wrong and self.k == 3:
+            box = (box[0] + 1.0, box[1], box[2], box[3])
+        self.pos = self.model.pos
+        self.last = type("Step", (), dict(psr=psr, updated=m.updated, peak=m.peak,
+                                          cycles=200_000 + self.k))()
+        return ok, box
+
+    def close(self):
+        self.closes += 1
+        FakeRtl.closed.append(self)
+
+
+@pytest.fixture
+def fake_rtl(monkeypatch):
+    FakeRtl.closed = []
+    monkeypatch.setattr(ev, "_rtl_class", lambda: FakeRtl)
+    monkeypatch.setattr(FakeRtl, "fail_init", False)
+    monkeypatch.setattr(FakeRtl, "fail_update_at", None)
+    return FakeRtl
+
+
+def test_rtl_merge_counts_mismatches_and_closes(run, fake_rtl):
+    out, before, tmp = run
+    merged = tmp / "merged"
+    r = ev.main(["--from-results", str(out / "results.json"), "--rtl-merge",
+                 "--rtl-sequences", "Car4[:6]", "kelp_occlusion:4", "nope",
+                 "--jobs", "1", "--no-progress", "--out", str(merged),
+                 "--docs", str(merged / "docs" / "evaluation.md")])
+    assert len(fake_rtl.closed) == 2 and all(f.closes == 1 for f in fake_rtl.closed)
+    t = r["trackers"]["mosse4k-rtl"]
+    assert t["available"] and t["check_only"]
+    assert set(t["sequences"]) == {"Car4[:6]", "kelp_occlusion[:4]"}
+    assert t[ev.HW_FPS_KEY] == pytest.approx(60.0) and t["sim_fps"] > 0
+    chk = r["rtl_check"]
+    car, kelp = chk["sequences"]["Car4[:6]"], chk["sequences"]["kelp_occlusion[:4]"]
+    assert car["compared_frames"] == 5 and kelp["compared_frames"] == 3
+    assert (car["rtl_model_position_mismatches"], car["rtl_model_psr_mismatches"],
+            car["rtl_model_update_mismatches"]) == (1, 1, 0)
+    assert car["first_mismatch_frame"] == 3 and car["max_position_diff_px"] == pytest.approx(1)
+    assert (kelp["rtl_model_position_mismatches"], kelp["rtl_model_psr_mismatches"]) == (0, 0)
+    assert kelp["agree"] and not car["agree"] and not chk["agree"]
+    assert car["cycles_per_frame"] == [200_001 + i for i in range(5)]
+    assert car["cycles"] == dict(min=200_001, max=200_005, mean=200_003.0)
+    assert car["frame_clocks"] > car["cycles"]["max"]
+    assert (chk["rtl_model_position_mismatches"], chk["rtl_model_psr_mismatches"]) == (1, 1)
+    # the reference is the evaluated model: the same boxes as its run on the whole sequence
+    assert car["model_equals_main_run"] is True and kelp["model_equals_main_run"] is True
+    assert car["size"] == [360, 240] and kelp["size"] == [640, 360]
+    # the rest of the results is the saved run's; the old "not built" error is gone
+    for name in TRACKERS:
+        assert r["trackers"][name] == before["trackers"][name]
+    assert r["sequences"] == before["sequences"]
+    assert list(r["trackers"]).index("mosse4k-rtl") == list(before["trackers"]).index(
+        "mosse4k-rtl")
+    assert not any("not built yet" in e for e in r["errors"])
+    assert any("no sequence 'nope'" in e for e in r["errors"])
+    assert r["run"]["rtl_status"] == "available"
+    saved = json.loads((merged / "results.json").read_text())
+    assert saved["rtl_check"]["sequences"]["Car4[:6]"]["rtl_model_psr_mismatches"] == 1
+    doc = (merged / "docs" / "evaluation.md").read_text()
+    assert "## The RTL against the model (`mosse4k-rtl`)" in doc
+    assert "does **not** equal the model" in doc and "first at frame 3 of Car4[:6]" in doc
+    assert "| `mosse4k-rtl` | RTL check only (Car4[:6], kelp_occlusion[:4]): see below |" in doc
+    assert "| Car4[:6] | 5 of 5 | 360x240 |" in doc
+    # the RTL takes no part in the ranks and plots of the others
+    assert "mosse4k-rtl" not in ev._available(r)
+    assert ev._Facts(r)["rank|mosse4k-hw|all"] == ev._Facts(before)["rank|mosse4k-hw|all"]
+
+
+def test_rtl_runs_only_on_check_sequences(tmp_path, fake_rtl, capsys):
+    require_shared()
+    common = ["--no-synthetic", "--sequences", str(CAR4), "--trackers", "mosse4k-hw",
+              "mosse4k-rtl", "--jobs", "1", "--no-progress", "--psr-sweep", "--psr-hold"]
+    r = ev.main(common + ["--frames", "8", "--rtl-sequences", "Car4:5",
+                          "--out", str(tmp_path / "a")])
+    assert list(r["trackers"]["mosse4k-hw"]["sequences"]) == ["Car4"]
+    assert list(r["trackers"]["mosse4k-rtl"]["sequences"]) == ["Car4[:5]"]
+    assert list(r["sequences"]) == ["Car4"] and list(r["rtl_check"]["sequences"]) == ["Car4[:5]"]
+    assert r["rtl_check"]["sequences"]["Car4[:5]"]["model_equals_main_run"] is True
+    assert len(fake_rtl.closed) == 1
+    assert "| `mosse4k-rtl` | RTL check only (Car4[:5]): see below |" in \
+        (tmp_path / "a" / "results.md").read_text()
+    # --quick has no RTL check unless asked for, and says so
+    r = ev.main(common + ["--quick", "--frames", "4", "--out", str(tmp_path / "b")])
+    assert "mosse4k-rtl" not in r["trackers"] and "rtl_check" not in r
+    assert "mosse4k-rtl: no RTL check sequences" in capsys.readouterr().err
+    assert len(fake_rtl.closed) == 1
+
+
+def test_rtl_check_closes_on_errors(fake_rtl):
+    require_shared()
+    specs, _ = ev.resolve_rtl_sequences(["Car4[:4]"], otb_paths=[CAR4])
+    fake_rtl.fail_init = True
+    entry, chk = ev.run_rtl_check(specs, ev.EvalOptions(), progress=False)
+    assert len(fake_rtl.closed) == 1
+    d = chk["sequences"]["Car4[:4]"]
+    assert d["compared_frames"] == 0 and d["rtl_model_position_mismatches"] is None
+    assert any("mosse4k-rtl: init failed: RuntimeError" in e for e in chk["errors"])
+    assert not chk["agree"]
+    fake_rtl.fail_init, fake_rtl.fail_update_at = False, 2
+    entry, chk = ev.run_rtl_check(specs, ev.EvalOptions(), progress=False)
+    assert len(fake_rtl.closed) == 2
+    d = chk["sequences"]["Car4[:4]"]
+    # the co-simulation is out of step after a failed frame: the run stops there
+    assert d["compared_frames"] == 1 and d["rtl_failed_frames"] == 2
+    assert any("update failed on frame 3: TimeoutError" in e for e in chk["errors"])
+    assert any("stopped after the failure on frame 3" in e for e in chk["errors"])
+    assert "gave no result" in ev.rtl_summary(dict(rtl_check=chk, trackers={}))
 
 
 # -- metrics -----------------------------------------------------------------
