@@ -11,7 +11,7 @@ import os
 import pathlib
 import shutil
 
-from amaranth.back import verilog
+from rtl.build import convert
 
 __all__ = ["ROOT", "BUILD", "emit_verilog", "run_cocotb", "verilator_env", "SIMULATORS",
            "have_simulator", "cocotb_params"]
@@ -55,7 +55,8 @@ def emit_verilog(component, name, path, ports=None):
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     kw = {} if ports is None else {"ports": ports}
-    text = verilog.convert(component, name=name, emit_src=False, **kw)
+    # the same Yosys flow as the top level's, so every component test checks it too
+    text = convert(component, name, **kw)
     if path.exists() and path.read_text() == text:
         return path  # unchanged: keep the timestamp so simulators do not rebuild
     path.write_text(text)

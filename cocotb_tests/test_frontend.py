@@ -2,15 +2,10 @@
 Verilator, one build per parameter set; the full 3840x2160 frame runs on
 Verilator only, in a build of its own so that it overlaps the others."""
 
-import os
-import re
-import shutil
-import subprocess
-from collections import Counter
 
 import pytest
 
-from cocotb_tests.harness import BUILD, emit_verilog, have_simulator, run_cocotb, verilator_env
+from cocotb_tests.harness import BUILD, emit_verilog, have_simulator, run_cocotb
 from rtl.stream.frontend import VideoFrontEnd
 
 CONFIGS = [
@@ -63,30 +58,14 @@ def test_frontend(cfg, sim):
     run(cfg, sim)
 
 
-#: Warning kinds that Yosys' Verilog backend produces from any Amaranth design
-#: (the ones ``rtl/lint_waivers.vlt`` waives for ``make lint``): widths left to
-#: Verilog's context sizing, alias wires of views and unused carry bits, and
-#: one file holding every module. PROCASSINIT is gone once the initial values
-#: move into ``initial`` statements, as ``make lint`` does.
-BACKEND_WARNINGS = {"UNUSEDSIGNAL", "WIDTHEXPAND", "WIDTHTRUNC", "DECLFILENAME", "CASEINCOMPLETE"}
-
-
 @pytest.mark.parametrize("cfg", [CONFIGS[0], CONFIGS[2]], ids=lambda c: c["name"])
 def test_verilator_lint(cfg):
-    """``verilator --lint-only -Wall`` as ``make lint`` runs it: nothing beyond
-    the backend's kinds (no latch, multiple driver, combinational loop,
-    hidden name or timing warning)."""
-    from rtl.build import move_initialisers
+    """``verilator --lint-only -Wall`` as ``make lint`` runs it, with the same
+    waivers (generated ``$`` nets only): the front end alone is clean too."""
+    from rtl.build import lint
     if not have_simulator("verilator"):
         pytest.fail("verilator is not installed")
     _, src, _ = build(cfg, "lint")
-    lint_src = src.with_name("frontend_lint.v")
-    lint_src.write_text(move_initialisers(src.read_text()))
-    env = dict(os.environ, **verilator_env())
-    exe = shutil.which("verilator", path=env["PATH"])
-    r = subprocess.run([exe, "--lint-only", "-Wall", "-Wno-fatal", "--top-module", "frontend",
-                        str(lint_src)], capture_output=True, text=True, env=env)
-    kinds = Counter(re.findall(r"^%Warning-([A-Z0-9_]+):", r.stderr, flags=re.M))
-    assert not re.search(r"^%Error", r.stderr, flags=re.M), r.stderr[:2000]
-    assert set(kinds) <= BACKEND_WARNINGS, {k: v for k, v in kinds.items() if k not in BACKEND_WARNINGS}
-    assert r.returncode == 0
+    ok, counts, text = lint(src, top="frontend")
+    assert ok, text
+    assert set(counts) <= {"UNUSEDSIGNAL"}, counts

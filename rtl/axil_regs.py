@@ -62,6 +62,7 @@ from amaranth.lib.wiring import In, Out
 
 from .params import FixedParams, ilog2
 from .regmap import ADDR_WIDTH, REGISTERS, Register
+from .unused import mark_unused
 
 __all__ = ["AxiLiteRegs", "RegFileModel", "CONSTANT_REGISTERS", "config_constants", "AXI_PORTS",
            "RESP_OKAY", "RESP_SLVERR"]
@@ -285,6 +286,8 @@ class AxiLiteRegs(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         a = self.axi
+        # AXI4-Lite addresses a word: the byte-lane bits are ignored
+        mark_unused(m, "byte_lane", a("awaddr")[:2], a("araddr")[:2])
 
         # -- write channel: AW and W each park in a holding register
         aw_full = Signal()

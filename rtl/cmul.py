@@ -17,6 +17,7 @@ from .arith import round_shift, saturate
 from .cmul_model import cmul_model
 from .fft.r22sdf import fft_layout
 from .params import FixedParams, ilog2
+from .unused import mark_unused
 
 __all__ = ["CorrelationMultiplier", "model"]
 
@@ -90,6 +91,8 @@ class CorrelationMultiplier(wiring.Component):
             m.d.sync += self.o.valid.eq(0)
 
         m.d.comb += self.i.ready.eq((step == 0) & (~self.o.valid | self.o.ready))
+        # the input is always a forward spectrum; the output's flag is set to inverse
+        mark_unused(m, "i_inverse", self.i.payload.inverse)
         with m.Switch(step):
             with m.Case(0):
                 with m.If(self.i.valid & self.i.ready):

@@ -24,6 +24,7 @@ from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
 from .params import FixedParams
+from .unused import mark_unused
 from sw_ps.layout import PART_A_IM, PART_A_RE, PART_B, PART_H_IM, PART_H_RE, coef_aperture
 
 __all__ = ["CoefStore", "PARTS"]
@@ -74,6 +75,8 @@ class CoefStore(wiring.Component):
         part = addr[3:6]
         half = addr[2]
         in_range = (addr[6:self._abits] < n) if self._abits > 6 else 1
+        # 32-bit words: the byte-lane bits are ignored, and so is all above the aperture
+        mark_unused(m, "ps_addr", addr[:2], addr[self._abits:])
         # registered select for the read mux (one clock read latency)
         sel_part = Signal(3)
         sel_half = Signal()

@@ -35,7 +35,7 @@ from amaranth.lib.wiring import In, Out
 from .cmul import CorrelationMultiplier
 from .coef_store import CoefStore
 from .fft.fft2d import FFT2D
-from .params import FixedParams, ilog2
+from .params import FixedParams
 from .patch_store import PatchStore
 from .peak import PeakPsr
 from .preproc import Preprocessor
@@ -71,7 +71,6 @@ class TrackerCore(wiring.Component):
         self.upd = UpdateUnit(p)
         self.coef = CoefStore(p)
         self.patch = PatchStore(p)
-        lw, lh = ilog2(p.win_w), ilog2(p.win_h)
         super().__init__({
             # from the video front end
             "big": In(stream.Signature(big_layout(p))),

@@ -8,7 +8,7 @@ the fields with their meaning; the defaults follow the paper (32-bit FFT data,
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from .fixed import ROUNDING_MODES
 

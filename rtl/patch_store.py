@@ -8,6 +8,7 @@ from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
 from .params import FixedParams
+from .unused import mark_unused
 from sw_ps.layout import patch_aperture
 
 __all__ = ["PatchStore"]
@@ -55,6 +56,9 @@ class PatchStore(wiring.Component):
             wp.en.eq(Mux(self.pl_we, 1 << lane, 0)),
         ]
         rp = mem.read_port(domain="patch")
+        # PATCH TO PS is read-only; the controller's write side and byte lanes are ignored
+        mark_unused(m, "ps_port", self.bram_patch_addr[:2], self.bram_patch_addr[self._abits:],
+                    self.bram_patch_din, self.bram_patch_we)
         waddr = self.bram_patch_addr[2:self._abits]
         ok = Signal()
         m.d.patch += ok.eq(Mux(self.bram_patch_en, waddr < self._words, ok))

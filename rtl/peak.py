@@ -21,6 +21,7 @@ from amaranth.lib.wiring import In, Out
 
 from .fft.r22sdf import fft_layout
 from .params import FixedParams, ilog2
+from .unused import mark_unused
 from .peak_model import peak_model, psr_model
 from .seqdiv import SeqDivider
 from .seqmul import SeqMultiplier
@@ -86,6 +87,8 @@ class PeakPsr(wiring.Component):
         s1 = Signal(signed(self._s1w))
         s2 = Signal(self._s2w)
         r = self.i.payload.re
+        # the response of a real correlation: its imaginary part is rounding only
+        mark_unused(m, "i_im", self.i.payload.im, self.i.payload.inverse)
         sq = Signal(2 * fw)
         sq_v = Signal()
         sq_first = Signal()

@@ -46,7 +46,7 @@ class SeqDivider(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        nw, dw, qw = self._nw, self._dw, self._qw
+        dw, qw = self._dw, self._qw
         d = Signal(dw)
         rem = Signal(dw)           # partial remainder, < d once the check passed
         low = Signal(qw)           # dividend bits still to bring down, MSB first

@@ -24,6 +24,7 @@ from .arith import saturate
 from .fft.r22sdf import fft_layout
 from .gauss import gauss_quadrant
 from .params import FixedParams, ilog2
+from .unused import mark_unused
 from .seqdiv import SeqDivider
 from .update_model import divide_model, update_model
 
@@ -75,7 +76,7 @@ class UpdateUnit(wiring.Component):
         p = self.params
         W, H = p.win_w, p.win_h
         lw, lh = ilog2(W), ilog2(H)
-        cw, hw, fw = p.coef_width, p.h_width, p.fft_width
+        cw, fw = p.coef_width, p.fft_width
         e = p.eta_shift
         sa = p.coef_frac - p.gauss_frac - p.fft_frac
         sb = p.coef_frac - 2 * p.fft_frac
@@ -129,6 +130,8 @@ class UpdateUnit(wiring.Component):
         ub, o3 = saturate(m, b - (b >> e) + (tb >> e), cw, name="b")
 
         st = Signal(range(16))
+        # the spectrum is counted from the update's own start, in order
+        mark_unused(m, "i_framing", self.i.payload.first, self.i.payload.inverse)
         IDLE, WAIT_F, READ, LATCH, P1, P2, P3, P4, UPD, DIVS, WAITD, WRITEH = range(12)
         m.d.comb += self.busy.eq(st != IDLE)
         with m.Switch(st):

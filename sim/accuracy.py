@@ -11,7 +11,6 @@ quotes.
 
 import argparse
 import json
-import math
 
 import numpy as np
 
@@ -21,9 +20,8 @@ from rtl.gauss import gauss_spectrum
 from rtl.params import FixedParams
 from rtl.peak_model import peak_model, psr_model
 from rtl.preproc_model import preprocess
-from rtl.update_model import divide_model, update_model
 from sw_ps.float_ref import fft_scaled, filter_from_ab, preprocess_float, psr_float, response_float
-from sw_ps.init import dequantise, init_filter, quantise_ab
+from sw_ps.init import dequantise, init_filter
 from .model import FixedTracker
 
 __all__ = ["measure"]

@@ -10,7 +10,7 @@ report.
 import json
 import pathlib
 
-from cocotb_tests.harness import BUILD, build_dir_for, emit_verilog, run_cocotb
+from cocotb_tests.harness import BUILD, build_dir_for, run_cocotb
 
 __all__ = ["run_system", "run_rtl", "RtlTracker", "TIMING", "HDL"]
 

@@ -7,7 +7,7 @@ and inner rectangles then, so the per-beat path is one signed comparison per
 edge and lane followed by a multiplexer.
 """
 
-from amaranth import Cat, Module, Mux, Signal, signed
+from amaranth import C, Cat, Module, Mux, Signal, signed
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -92,8 +92,8 @@ class BoxOverlay(wiring.Component):
         draw = self.active & en & y_out
         pix = []
         for p in range(n):
-            xv = Signal(sx, name=f"x{p}")
-            m.d.comb += xv.eq((self.xb << ilog2(n)) + p)
+            xv = Signal(len(self.xb) + ilog2(n), name=f"x{p}")
+            m.d.comb += xv.eq(Cat(C(p, ilog2(n)), self.xb))
             on = draw & (xv >= x0) & (xv < x1) & ~(y_in & (xv >= ix0) & (xv < ix1))
             pix.append(Mux(on, word, self.i_data[24 * p:24 * p + 24]))
         m.d.comb += self.o_data.eq(Cat(*pix))

@@ -81,8 +81,8 @@ class WindowSelect(wiring.Component):
         m = Module()
         w, h, n = self._w, self._h, self._lanes
         xw = len(self.xb) + ilog2(n)
-        dwx = max(xw, len(self.pos_x)) + 2
-        dwy = max(len(self.y), len(self.pos_y)) + 2
+        dwx = max(xw, len(self.pos_x)) + 1     # a difference of two unsigned values
+        dwy = max(len(self.y), len(self.pos_y)) + 1
         dy = Signal(signed(dwy))
         m.d.comb += dy.eq(self.y - self.pos_y)
         y_big = (dy >= -h) & (dy < h)

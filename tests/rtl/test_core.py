@@ -91,7 +91,6 @@ class CoreBench:
         await self.pulse(d.big_done)
 
     async def read_coefs(self, p):
-        vals = {}
 
         async def rd(a):
             return await self.coef_read(a)

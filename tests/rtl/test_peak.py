@@ -3,7 +3,7 @@ exclusion square through a model of the IFFT's auxiliary port."""
 
 import numpy as np
 import pytest
-from amaranth import Cat, Module
+from amaranth import Module
 from amaranth.lib.memory import Memory
 from amaranth.sim import Simulator
 

@@ -5,7 +5,7 @@ import math
 import pytest
 from amaranth.sim import Simulator
 
-from rtl import seqdiv, seqmul, seqsqrt
+from rtl import seqdiv, seqmul
 from rtl.seqdiv import SeqDivider
 from rtl.seqmul import SeqMultiplier
 from rtl.seqsqrt import SeqIsqrt
