@@ -10,10 +10,9 @@ from sim.rtl_run import run_system
 CASES = [
     # Verilator is the fast path: 4 frames of 4K (1 pass-through, 1 capture, 3 tracked)
     dict(simulator="verilator", frames=4, width=3840, height=2160, check_coefs=True),
-    # Icarus simulates this design at about 5 k clocks/s (a 4K frame would take
-    # over 8 minutes): it runs the same bench on 1280x720 frames with CTA-861
-    # 720p60 timing (1650 x 750), 1 frame tracked
-    dict(simulator="icarus", frames=2, width=1280, height=720, check_coefs=False),
+    # Icarus runs this design at about 10 k clocks/s (4 minutes a 4K frame): the same
+    # bench at 3840x2160 with fewer frames (1 pass-through, 1 capture, 1 tracked)
+    dict(simulator="icarus", frames=2, width=3840, height=2160, check_coefs=False),
 ]
 
 
