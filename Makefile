@@ -38,7 +38,7 @@ sim: $(STAMP)
 	$(ENVVARS) $(PY) -m sim.run $(if $(FRAMES),--frames $(FRAMES)) $(if $(SEQ),--sequence $(SEQ)) --backend $(SIM) --out build/sim
 
 test: $(STAMP)
-	$(ENVVARS) $(PY) -m pytest -n $(JOBS) -q
+	$(ENVVARS) $(PY) -m pytest -n $(JOBS) --maxschedchunk 1 -q
 
 bench: $(STAMP)
 	@mkdir -p build/bench

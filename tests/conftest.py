@@ -25,14 +25,20 @@ def pytest_runtest_makereport(item, call):
             rep.sections.append(("random seed", f"seed = {seeds[0]}"))
 
 
-#: Tests that run for minutes (full 4K frames through a simulator): started
-#: first, so that pytest-xdist overlaps them with everything else instead of
-#: leaving one worker busy with them at the end.
+#: Tests that run for minutes (full 4K frames through a simulator), longest
+#: first. ``make test`` runs pytest-xdist with ``--maxschedchunk 1``, which
+#: hands each worker two consecutive tests to start with and then one at a
+#: time: the order below puts the longest alone at the head of the first
+#: worker and the next two at the head of the second, so that they overlap
+#: everything else instead of queueing behind each other.
 LONG = ("cocotb_tests/test_system.py::test_system[icarus]",
         "cocotb_tests/test_system.py::test_system[verilator]",
         "cocotb_tests/test_frontend.py::test_frontend_full_4k_frame")
 
 
 def pytest_collection_modifyitems(session, config, items):
-    rank = {nodeid: i for i, nodeid in enumerate(LONG)}
-    items.sort(key=lambda it: rank.get(it.nodeid, len(LONG)))
+    by_id = {it.nodeid: it for it in items}
+    long = [by_id[n] for n in LONG if n in by_id]
+    rest = [it for it in items if it.nodeid not in LONG]
+    if len(long) == len(LONG) and rest:
+        items[:] = [long[0], rest[0], *long[1:], *rest[1:]]
