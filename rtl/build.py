@@ -73,7 +73,7 @@ YOSYS_SCRIPT = (
     "pmuxtree",
     "opt_clean -purge",
     "memory_collect",
-    "attrmap -remove src -remove full_case",
+    "attrmap -remove src -remove full_case -remove module_not_derived",
     "write_verilog -norename",
 )
 

@@ -1,7 +1,23 @@
 // Techmap rules for rtl/build.py: every operand width written out explicitly.
-// Each rule maps a cell to the same cell with equal operand widths, extending or
-// truncating an operand as Yosys (and Amaranth) define it; _TECHMAP_FAIL_ stops the
-// recursion once the widths agree. Zero-width operands read as zero.
+// Each rule maps a cell to the same cell type (_TECHMAP_PLACEHOLDER_ takes the type of
+// the cell it replaces) with equal operand widths, extending or truncating an operand
+// as Yosys (and Amaranth) define it; _TECHMAP_FAIL_ stops the recursion once the widths
+// agree. Zero-width operands read as zero.
+
+// A resized to OW bits: truncated, or sign- (S) or zero-extended. IW may be 0.
+module _mosse_resize (A, Y);
+  parameter S = 0;
+  parameter IW = 1;
+  parameter OW = 1;
+  input [(IW > 0 ? IW : 1)-1:0] A;
+  output [OW-1:0] Y;
+  generate
+    if (IW == 0) assign Y = 0;
+    else if (IW >= OW) assign Y = A[OW-1:0];
+    else if (S) assign Y = {{(OW-IW){A[IW-1]}}, A};
+    else assign Y = {{(OW-IW){1'b0}}, A};
+  endgenerate
+endmodule
 
 (* techmap_celltype = "$add $sub" *)
 module _mosse_widen_arith (A, B, Y);
@@ -18,22 +34,13 @@ module _mosse_widen_arith (A, B, Y);
   localparam S = A_SIGNED && B_SIGNED;
   wire [Y_WIDTH-1:0] AA;
   wire [Y_WIDTH-1:0] BB;
-  generate
-    if (A_WIDTH == 0) assign AA = 0;
-    else if (A_WIDTH >= Y_WIDTH) assign AA = A[Y_WIDTH-1:0];
-    else if (S) assign AA = {{(Y_WIDTH-A_WIDTH){A[A_WIDTH-1]}}, A};
-    else assign AA = {{(Y_WIDTH-A_WIDTH){1'b0}}, A};
-    if (B_WIDTH == 0) assign BB = 0;
-    else if (B_WIDTH >= Y_WIDTH) assign BB = B[Y_WIDTH-1:0];
-    else if (S) assign BB = {{(Y_WIDTH-B_WIDTH){B[B_WIDTH-1]}}, B};
-    else assign BB = {{(Y_WIDTH-B_WIDTH){1'b0}}, B};
-    if (_TECHMAP_CELLTYPE_ == "$add")
-      \$add #(.A_SIGNED(0), .B_SIGNED(0), .A_WIDTH(Y_WIDTH), .B_WIDTH(Y_WIDTH), .Y_WIDTH(Y_WIDTH))
-        _TECHMAP_REPLACE_ (.A(AA), .B(BB), .Y(Y));
-    else
-      \$sub #(.A_SIGNED(0), .B_SIGNED(0), .A_WIDTH(Y_WIDTH), .B_WIDTH(Y_WIDTH), .Y_WIDTH(Y_WIDTH))
-        _TECHMAP_REPLACE_ (.A(AA), .B(BB), .Y(Y));
-  endgenerate
+  _mosse_resize #(.S(S), .IW(A_WIDTH), .OW(Y_WIDTH)) ra (.A(A), .Y(AA));
+  _mosse_resize #(.S(S), .IW(B_WIDTH), .OW(Y_WIDTH)) rb (.A(B), .Y(BB));
+  // the low Y_WIDTH bits of a sum or difference depend only on the operands' low bits
+  (* techmap_chtype = _TECHMAP_CELLTYPE_ *)
+  _TECHMAP_PLACEHOLDER_ #(.A_SIGNED(0), .B_SIGNED(0), .A_WIDTH(Y_WIDTH), .B_WIDTH(Y_WIDTH),
+                          .Y_WIDTH(Y_WIDTH))
+    _TECHMAP_REPLACE_ (.A(AA), .B(BB), .Y(Y));
 endmodule
 
 (* techmap_celltype = "$eq $ne $lt $le $gt $ge" *)
@@ -53,36 +60,12 @@ module _mosse_widen_cmp (A, B, Y);
   wire [W-1:0] AA;
   wire [W-1:0] BB;
   wire R;
-  generate
-    if (A_WIDTH == 0) assign AA = 0;
-    else if (A_WIDTH == W) assign AA = A;
-    else if (S) assign AA = {{(W-A_WIDTH){A[A_WIDTH-1]}}, A};
-    else assign AA = {{(W-A_WIDTH){1'b0}}, A};
-    if (B_WIDTH == 0) assign BB = 0;
-    else if (B_WIDTH == W) assign BB = B;
-    else if (S) assign BB = {{(W-B_WIDTH){B[B_WIDTH-1]}}, B};
-    else assign BB = {{(W-B_WIDTH){1'b0}}, B};
-    if (Y_WIDTH == 1) assign Y = R;
-    else assign Y = {{(Y_WIDTH-1){1'b0}}, R};
-    if (_TECHMAP_CELLTYPE_ == "$eq")
-      \$eq #(.A_SIGNED(S), .B_SIGNED(S), .A_WIDTH(W), .B_WIDTH(W), .Y_WIDTH(1))
-        _TECHMAP_REPLACE_ (.A(AA), .B(BB), .Y(R));
-    else if (_TECHMAP_CELLTYPE_ == "$ne")
-      \$ne #(.A_SIGNED(S), .B_SIGNED(S), .A_WIDTH(W), .B_WIDTH(W), .Y_WIDTH(1))
-        _TECHMAP_REPLACE_ (.A(AA), .B(BB), .Y(R));
-    else if (_TECHMAP_CELLTYPE_ == "$lt")
-      \$lt #(.A_SIGNED(S), .B_SIGNED(S), .A_WIDTH(W), .B_WIDTH(W), .Y_WIDTH(1))
-        _TECHMAP_REPLACE_ (.A(AA), .B(BB), .Y(R));
-    else if (_TECHMAP_CELLTYPE_ == "$le")
-      \$le #(.A_SIGNED(S), .B_SIGNED(S), .A_WIDTH(W), .B_WIDTH(W), .Y_WIDTH(1))
-        _TECHMAP_REPLACE_ (.A(AA), .B(BB), .Y(R));
-    else if (_TECHMAP_CELLTYPE_ == "$gt")
-      \$gt #(.A_SIGNED(S), .B_SIGNED(S), .A_WIDTH(W), .B_WIDTH(W), .Y_WIDTH(1))
-        _TECHMAP_REPLACE_ (.A(AA), .B(BB), .Y(R));
-    else
-      \$ge #(.A_SIGNED(S), .B_SIGNED(S), .A_WIDTH(W), .B_WIDTH(W), .Y_WIDTH(1))
-        _TECHMAP_REPLACE_ (.A(AA), .B(BB), .Y(R));
-  endgenerate
+  _mosse_resize #(.S(S), .IW(A_WIDTH), .OW(W)) ra (.A(A), .Y(AA));
+  _mosse_resize #(.S(S), .IW(B_WIDTH), .OW(W)) rb (.A(B), .Y(BB));
+  _mosse_resize #(.S(0), .IW(1), .OW(Y_WIDTH)) ry (.A(R), .Y(Y));
+  (* techmap_chtype = _TECHMAP_CELLTYPE_ *)
+  _TECHMAP_PLACEHOLDER_ #(.A_SIGNED(S), .B_SIGNED(S), .A_WIDTH(W), .B_WIDTH(W), .Y_WIDTH(1))
+    _TECHMAP_REPLACE_ (.A(AA), .B(BB), .Y(R));
 endmodule
 
 (* techmap_celltype = "$logic_not" *)
@@ -94,10 +77,7 @@ module _mosse_widen_lnot (A, Y);
   output [Y_WIDTH-1:0] Y;
   wire _TECHMAP_FAIL_ = (A_WIDTH == 1 && Y_WIDTH == 1) || A_WIDTH == 0;
   wire R;
-  generate
-    if (Y_WIDTH == 1) assign Y = R;
-    else assign Y = {{(Y_WIDTH-1){1'b0}}, R};
-  endgenerate
+  _mosse_resize #(.S(0), .IW(1), .OW(Y_WIDTH)) ry (.A(R), .Y(Y));
   \$eq #(.A_SIGNED(0), .B_SIGNED(0), .A_WIDTH(A_WIDTH), .B_WIDTH(A_WIDTH), .Y_WIDTH(1))
     _TECHMAP_REPLACE_ (.A(A), .B({A_WIDTH{1'b0}}), .Y(R));
 endmodule
@@ -114,30 +94,14 @@ module _mosse_widen_shift (A, B, Y);
   input [(B_WIDTH > 0 ? B_WIDTH : 1)-1:0] B;
   output [Y_WIDTH-1:0] Y;
   wire _TECHMAP_FAIL_ = A_WIDTH == Y_WIDTH;
+  // shift at the wider of the two widths, then keep the low Y_WIDTH bits
   localparam W = A_WIDTH > Y_WIDTH ? A_WIDTH : Y_WIDTH;
   wire [W-1:0] AA;
   wire [W-1:0] T;
-  generate
-    if (A_WIDTH == 0) assign AA = 0;
-    else if (A_WIDTH == 0) assign AA = 0;
-    else if (A_WIDTH == W) assign AA = A;
-    else if (A_SIGNED) assign AA = {{(W-A_WIDTH){A[A_WIDTH-1]}}, A};
-    else assign AA = {{(W-A_WIDTH){1'b0}}, A};
-    assign Y = T[Y_WIDTH-1:0];
-    if (_TECHMAP_CELLTYPE_ == "$shl")
-      \$shl #(.A_SIGNED(A_SIGNED), .B_SIGNED(B_SIGNED), .A_WIDTH(W), .B_WIDTH(B_WIDTH), .Y_WIDTH(W))
-        _TECHMAP_REPLACE_ (.A(AA), .B(B), .Y(T));
-    else if (_TECHMAP_CELLTYPE_ == "$shr")
-      \$shr #(.A_SIGNED(A_SIGNED), .B_SIGNED(B_SIGNED), .A_WIDTH(W), .B_WIDTH(B_WIDTH), .Y_WIDTH(W))
-        _TECHMAP_REPLACE_ (.A(AA), .B(B), .Y(T));
-    else if (_TECHMAP_CELLTYPE_ == "$sshl")
-      \$sshl #(.A_SIGNED(A_SIGNED), .B_SIGNED(B_SIGNED), .A_WIDTH(W), .B_WIDTH(B_WIDTH), .Y_WIDTH(W))
-        _TECHMAP_REPLACE_ (.A(AA), .B(B), .Y(T));
-    else if (_TECHMAP_CELLTYPE_ == "$sshr")
-      \$sshr #(.A_SIGNED(A_SIGNED), .B_SIGNED(B_SIGNED), .A_WIDTH(W), .B_WIDTH(B_WIDTH), .Y_WIDTH(W))
-        _TECHMAP_REPLACE_ (.A(AA), .B(B), .Y(T));
-    else
-      \$shift #(.A_SIGNED(A_SIGNED), .B_SIGNED(B_SIGNED), .A_WIDTH(W), .B_WIDTH(B_WIDTH), .Y_WIDTH(W))
-        _TECHMAP_REPLACE_ (.A(AA), .B(B), .Y(T));
-  endgenerate
+  _mosse_resize #(.S(A_SIGNED), .IW(A_WIDTH), .OW(W)) ra (.A(A), .Y(AA));
+  _mosse_resize #(.S(0), .IW(W), .OW(Y_WIDTH)) ry (.A(T), .Y(Y));
+  (* techmap_chtype = _TECHMAP_CELLTYPE_ *)
+  _TECHMAP_PLACEHOLDER_ #(.A_SIGNED(A_SIGNED), .B_SIGNED(B_SIGNED), .A_WIDTH(W),
+                          .B_WIDTH(B_WIDTH), .Y_WIDTH(W))
+    _TECHMAP_REPLACE_ (.A(AA), .B(B), .Y(T));
 endmodule
