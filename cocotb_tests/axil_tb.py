@@ -15,7 +15,6 @@ component).
 """
 
 import contextlib
-import itertools
 import random
 
 import cocotb
@@ -24,6 +23,7 @@ from cocotb.triggers import ClockCycles, ReadOnly, RisingEdge
 from cocotbext.axi import AxiLiteBus, AxiLiteMaster, AxiResp
 
 from cocotb_tests.harness import cocotb_params
+from cocotb_tests.tbutil import pauses
 from rtl.axil_regs import AxiLiteRegs, RegFileModel
 from rtl.regmap import ADDR_WIDTH, REGISTERS, by_name
 
@@ -44,13 +44,8 @@ def seed_on_failure(seed):
 
 
 def pause_gen(kind, prng):
-    if kind == "none":
-        return None
-    if kind == "random":
-        return (prng.random() < 0.4 for _ in itertools.count())
-    if kind == "bursty":
-        return itertools.cycle([0] * 5 + [1] * 9)
-    raise ValueError(kind)
+    """The shared patterns (``tbutil.pauses``): 40 % random, bursts of 5 and pauses of 9."""
+    return pauses(kind, prng, p=0.4, bursty=(5, 9))
 
 
 class AxilTB:

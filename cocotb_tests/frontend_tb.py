@@ -33,6 +33,7 @@ from cocotb.triggers import ClockCycles, FallingEdge, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
 
 from cocotb_tests.harness import cocotb_params
+from cocotb_tests.tbutil import pauses as shared_pauses
 from rtl.stream.box_model import (beats_to_frame, big_window_pixels, draw_box, frame_to_beats,
                                   read_back_window)
 from rtl.stream.frontend import ERROR_COUNTERS, big_layout
@@ -64,25 +65,8 @@ def decode_big(v):
 
 
 def pauses(kind, prng):
-    """Idle / back-pressure patterns (True = pause)."""
-    if kind in ("none", "always"):
-        return None
-    if kind == "random":
-        return (prng.random() < 0.3 for _ in itertools.count())
-    if kind == "bursty":
-        return itertools.cycle([0] * 13 + [1] * 7)
-    if kind == "alternate":
-        return itertools.cycle([1, 0])
-    if kind == "slow":
-        return itertools.cycle([1, 1, 0])
-    if kind == "gaps":
-        # runs of traffic broken by gaps of many lengths, some very long
-        def gen():
-            for g in itertools.cycle([1, 1000, 2, 10000, 3, 5, 8, 13, 31, 100, 7, 300]):
-                yield from [0] * prng.randrange(1, 60)
-                yield from [1] * g
-        return gen()
-    raise ValueError(f"unknown pause pattern {kind!r}")
+    """The shared patterns (``tbutil.pauses``) with a 30 % random pause rate."""
+    return shared_pauses(kind, prng, p=0.3)
 
 
 def colour_rgb(c):

@@ -14,17 +14,32 @@ __all__ = ["pauses", "FftTB", "PATTERNS"]
 PATTERNS = ("none", "random", "bursty", "alternate")
 
 
-def pauses(kind, rng):
-    """Idle / back-pressure pattern generators."""
-    if kind == "none":
+def pauses(kind, prng, *, p=0.35, bursty=(13, 7)):
+    """Idle / back-pressure pattern generators (True = pause), for cocotbext-axi's
+    ``set_pause_generator``; ``None`` (for ``"none"`` and ``"always"``) never pauses.
+
+    ``random`` pauses with probability ``p``; ``bursty`` repeats ``bursty[0]``
+    clocks of traffic and ``bursty[1]`` of pause; ``alternate`` and ``slow`` are
+    fixed 1-of-2 and 2-of-3 pauses; ``gaps`` breaks short runs of traffic with
+    gaps of many lengths, some very long. ``prng`` is a ``random.Random``.
+    """
+    if kind in ("none", "always"):
         return None
     if kind == "random":
-        return (rng.random() < 0.35 for _ in itertools.count())
+        return (prng.random() < p for _ in itertools.count())
     if kind == "bursty":
-        return itertools.cycle([0] * 13 + [1] * 7)
+        return itertools.cycle([0] * bursty[0] + [1] * bursty[1])
     if kind == "alternate":
         return itertools.cycle([1, 0])
-    raise ValueError(kind)
+    if kind == "slow":
+        return itertools.cycle([1, 1, 0])
+    if kind == "gaps":
+        def gen():
+            for g in itertools.cycle([1, 1000, 2, 10000, 3, 5, 8, 13, 31, 100, 7, 300]):
+                yield from [0] * prng.randrange(1, 60)
+                yield from [1] * g
+        return gen()
+    raise ValueError(f"unknown pause pattern {kind!r}")
 
 
 class FftTB:
