@@ -22,10 +22,10 @@ from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, ReadOnly, RisingEdge
 from cocotbext.axi import AxiLiteBus, AxiLiteMaster, AxiResp
 
-from cocotb_tests.harness import cocotb_params
+from rtl.flow.simulators import cocotb_params
 from cocotb_tests.tbutil import pauses
 from rtl.axil_regs import AxiLiteRegs, RegFileModel
-from rtl.regmap import ADDR_WIDTH, REGISTERS, by_name
+from rtl.spec.regmap import ADDR_WIDTH, REGISTERS, by_name
 
 P = cocotb_params()
 SEED = P.get("seed", 1)

@@ -10,7 +10,7 @@ import cocotb
 import numpy as np
 from cocotb.triggers import ClockCycles, RisingEdge
 
-from cocotb_tests.harness import cocotb_params
+from rtl.flow.simulators import cocotb_params
 from cocotb_tests.tbutil import FftTB, pauses
 from rtl.fft.model import fft1d
 

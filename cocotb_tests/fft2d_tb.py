@@ -9,7 +9,7 @@ import random
 import cocotb
 import numpy as np
 
-from cocotb_tests.harness import cocotb_params
+from rtl.flow.simulators import cocotb_params
 from cocotb_tests.tbutil import FftTB, pauses
 from rtl.fft.model import fft2d
 

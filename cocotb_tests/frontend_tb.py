@@ -32,7 +32,7 @@ from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, FallingEdge, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
 
-from cocotb_tests.harness import cocotb_params
+from rtl.flow.simulators import cocotb_params
 from cocotb_tests.tbutil import pauses as shared_pauses
 from rtl.stream.box_model import (beats_to_frame, big_window_pixels, draw_box, frame_to_beats,
                                   read_back_window)

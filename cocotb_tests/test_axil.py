@@ -5,7 +5,7 @@ import os
 
 import pytest
 
-from cocotb_tests.harness import BUILD, emit_verilog, have_simulator, run_cocotb
+from rtl.flow.simulators import BUILD, emit_verilog, have_simulator, run_cocotb
 from rtl.axil_regs import AxiLiteRegs, config_constants
 
 #: Override with MOSSE4K_SEED=<int> to rerun with another seed (the cocotb
@@ -34,7 +34,7 @@ def test_axil_lint():
     unread byte-lane bits of the addresses (AXI4-Lite addresses words; a
     narrower port would stop Vivado inferring the interface) are tied to an
     ``unused_*`` signal in the design."""
-    from rtl.build import lint
+    from rtl.flow.build import lint
     src, _ = source()
     ok, counts, text = lint(src, top=NAME)
     assert ok, text

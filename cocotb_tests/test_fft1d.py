@@ -3,7 +3,7 @@ Verilator, one build per parameter set."""
 
 import pytest
 
-from cocotb_tests.harness import BUILD, emit_verilog, have_simulator, run_cocotb
+from rtl.flow.simulators import BUILD, emit_verilog, have_simulator, run_cocotb
 from cocotb_tests.wrappers import AxisFFT
 from rtl.fft.r22sdf import R22SDF
 

@@ -3,7 +3,7 @@ Verilator (64x64 and one other size)."""
 
 import pytest
 
-from cocotb_tests.harness import BUILD, emit_verilog, have_simulator, run_cocotb
+from rtl.flow.simulators import BUILD, emit_verilog, have_simulator, run_cocotb
 from cocotb_tests.wrappers import AxisFFT
 from rtl.fft.fft2d import FFT2D
 

@@ -5,7 +5,7 @@ Verilator only, in a build of its own so that it overlaps the others."""
 
 import pytest
 
-from cocotb_tests.harness import BUILD, emit_verilog, have_simulator, run_cocotb
+from rtl.flow.simulators import BUILD, emit_verilog, have_simulator, run_cocotb
 from rtl.stream.frontend import VideoFrontEnd
 
 CONFIGS = [
@@ -62,7 +62,7 @@ def test_frontend(cfg, sim):
 def test_verilator_lint(cfg):
     """``verilator --lint-only -Wall`` as ``make lint`` runs it, with the same
     waivers (generated ``$`` nets only): the front end alone is clean too."""
-    from rtl.build import lint
+    from rtl.flow.build import lint
     if not have_simulator("verilator"):
         pytest.fail("verilator is not installed")
     _, src, _ = build(cfg, "lint")

@@ -1,11 +1,11 @@
-"""pytest entry of the full-system co-simulation (cocotb_tests/system_tb.py):
+"""pytest entry of the full-system co-simulation (sim/cosim/system_tb.py):
 3840x2160 frames through the emitted Verilog, every frame's position, peak
 and PSR equal to the bit-exact model's, the output video checked."""
 
 import pytest
 
-from cocotb_tests.harness import have_simulator
-from sim.rtl_run import run_system
+from rtl.flow.simulators import have_simulator
+from sim.cosim.rtl_run import run_system
 
 CASES = [
     # Verilator is the fast path: 4 frames of 4K (1 pass-through, 1 capture, 3 tracked)

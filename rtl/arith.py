@@ -1,15 +1,15 @@
-"""HDL counterparts of ``rtl/fixed.py``: rounding shifts and saturation as
+"""HDL counterparts of ``rtl/spec/fixed.py``: rounding shifts and saturation as
 Amaranth expressions, bit-exact with the numpy functions of the same name."""
 
 from amaranth.hdl import Mux, Signal, Value, signed
 
-from .fixed import ROUNDING_MODES
+from .spec.fixed import ROUNDING_MODES
 
 __all__ = ["round_shift", "saturate", "sat_limits"]
 
 
 def round_shift(x, s, mode):
-    """``x / 2**s`` rounded in ``mode`` (see :func:`rtl.fixed.round_shift`).
+    """``x / 2**s`` rounded in ``mode`` (see :func:`rtl.spec.fixed.round_shift`).
 
     ``x`` is a signed value; the result is signed with ``len(x) - s + 1``
     bits, enough for the rounding carry.

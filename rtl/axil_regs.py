@@ -1,8 +1,8 @@
 """AXI4-Lite slave for the control and status registers, elaborated from
-:data:`rtl.regmap.REGISTERS`.
+:data:`rtl.spec.regmap.REGISTERS`.
 
 Nothing here knows an individual register: every port, flop and read-back
-word follows from the map, so adding a register to ``rtl/regmap.py`` is the
+word follows from the map, so adding a register to ``rtl/spec/regmap.py`` is the
 whole change.
 
 Bus
@@ -60,8 +60,8 @@ from amaranth import Cat, Const, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from .params import FixedParams, ilog2
-from .regmap import ADDR_WIDTH, REGISTERS, Register
+from .spec.params import FixedParams, ilog2
+from .spec.regmap import ADDR_WIDTH, REGISTERS, Register
 from .unused import mark_unused
 
 __all__ = ["AxiLiteRegs", "RegFileModel", "CONSTANT_REGISTERS", "config_constants", "AXI_PORTS",
@@ -114,7 +114,7 @@ class AxiLiteRegs(wiring.Component):
     Parameters
     ----------
     registers : sequence of Register
-        The map (default :data:`rtl.regmap.REGISTERS`); offsets must be
+        The map (default :data:`rtl.spec.regmap.REGISTERS`); offsets must be
         distinct and below ``2**addr_width``.
     addr_width : int
         Byte address width of ``awaddr``/``araddr``, 3 to 32.
@@ -194,7 +194,7 @@ class AxiLiteRegs(wiring.Component):
         names, offsets = set(), {}
         for r in registers:
             if not isinstance(r, Register):
-                raise TypeError(f"register {r!r} is not a rtl.regmap.Register")
+                raise TypeError(f"register {r!r} is not a rtl.spec.regmap.Register")
             if not _IDENT.match(r.name):
                 raise ValueError(f"register name {r.name!r} is not an identifier")
             if r.name in names:

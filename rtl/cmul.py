@@ -16,7 +16,7 @@ from amaranth.lib.wiring import In, Out
 from .arith import round_shift, saturate
 from .cmul_model import cmul_model
 from .fft.r22sdf import fft_layout
-from .params import FixedParams, ilog2
+from .spec.params import FixedParams, ilog2
 from .unused import mark_unused
 
 __all__ = ["CorrelationMultiplier", "model"]

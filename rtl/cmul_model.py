@@ -13,7 +13,7 @@ in exact Python integers.
 
 import numpy as np
 
-from .fixed import round_shift, saturate, to_object
+from .spec.fixed import round_shift, saturate, to_object
 
 __all__ = ["expand_half", "half_index", "cmul_model"]
 

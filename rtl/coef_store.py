@@ -8,7 +8,7 @@ Hc imaginary), each true dual port:
   writes per memory (``pl_we_*``);
 * port B (``coef`` domain, clocked by ``bram_coef_clk``): the Xilinx
   ``BRAM_PORTB`` signals of an AXI BRAM Controller, 32-bit, byte address,
-  one clock read latency, in the layout of ``sw_ps/layout.py``: byte
+  one clock read latency, in the layout of ``rtl/spec/layout.py``: byte
   ``64*k + 8*part + 4*half``. Parts 0-2 (A, B) are read/write with byte
   enables; parts 4-5 (Hc) are read-only; everything else reads 0; ``rst``
   forces the read data to 0.
@@ -23,9 +23,9 @@ from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from .params import FixedParams
+from .spec.params import FixedParams
 from .unused import mark_unused
-from sw_ps.layout import PART_A_IM, PART_A_RE, PART_B, PART_H_IM, PART_H_RE, coef_aperture
+from rtl.spec.layout import PART_A_IM, PART_A_RE, PART_B, PART_H_IM, PART_H_RE, coef_aperture
 
 __all__ = ["CoefStore", "PARTS"]
 

@@ -35,7 +35,7 @@ from amaranth.lib.wiring import In, Out
 from .cmul import CorrelationMultiplier
 from .coef_store import CoefStore
 from .fft.fft2d import FFT2D
-from .params import FixedParams
+from .spec.params import FixedParams
 from .patch_store import PatchStore
 from .peak import PeakPsr
 from .preproc import Preprocessor

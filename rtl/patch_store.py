@@ -1,15 +1,15 @@
 """BRAM PATCH TO PS: the grey patch, written by the PL a pixel at a time and
 read by the PS through its AXI BRAM Controller (``BRAM_PORTB``, 32-bit, byte
-address, one clock read latency, layout of ``sw_ps/layout.py``)."""
+address, one clock read latency, layout of ``rtl/spec/layout.py``)."""
 
 from amaranth import Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from .params import FixedParams
+from .spec.params import FixedParams
 from .unused import mark_unused
-from sw_ps.layout import patch_aperture
+from rtl.spec.layout import patch_aperture
 
 __all__ = ["PatchStore"]
 

@@ -20,7 +20,7 @@ from amaranth.lib import stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from .fft.r22sdf import fft_layout
-from .params import FixedParams, ilog2
+from .spec.params import FixedParams, ilog2
 from .unused import mark_unused
 from .peak_model import peak_model, psr_model
 from .seqdiv import SeqDivider

@@ -23,7 +23,7 @@ from amaranth.lib.wiring import In, Out
 
 from .arith import round_shift, saturate
 from .fft.r22sdf import fft_layout
-from .params import FixedParams, ilog2
+from .spec.params import FixedParams, ilog2
 from .preproc_model import hann_quadrant, log_lut, preprocess
 from .seqdiv import SeqDivider
 from .seqmul import SeqMultiplier

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from .fixed import round_shift, saturate
+from .spec.fixed import round_shift, saturate
 
 __all__ = ["log_lut", "hann_quadrant", "hann_table", "preprocess", "window_stats"]
 
@@ -106,7 +106,7 @@ def preprocess(pixels, params, lut=None, hann=None):
     if t.dtype == np.int64 and int(np.abs(t).max()) * st["inv"] < (1 << 62):
         x = round_shift(t * st["inv"], shift, params.pre_rounding)
     else:
-        from .fixed import to_object
+        from .spec.fixed import to_object
         x = round_shift(to_object(t) * st["inv"], shift, params.pre_rounding).astype(np.int64)
     x, over = saturate(x, params.fft_width)
     st["overflow"] = over

@@ -6,7 +6,7 @@ interface:
 * ``s_axis_video_*`` / ``m_axis_video_*``: AXI4-Stream video, 4 ppc RGB888
   (UG934 component order), ``tuser`` = start of frame, ``tlast`` = end of
   line;
-* ``s_axi_ctrl_*``: AXI4-Lite control and status (``rtl/regmap.py``);
+* ``s_axi_ctrl_*``: AXI4-Lite control and status (``rtl/spec/regmap.py``);
 * ``bram_patch_*`` (PATCH TO PS) and ``bram_coef_*`` (H FROM PS): Xilinx
   ``BRAM_PORTB`` ports for AXI BRAM Controllers, each in its own clock
   domain (``*_clk``);
@@ -24,7 +24,7 @@ from amaranth.lib.wiring import In, Out
 
 from .axil_regs import AxiLiteRegs, config_constants
 from .core import TrackerCore
-from .params import FixedParams
+from .spec.params import FixedParams
 from .stream.frontend import VideoFrontEnd
 
 __all__ = ["MosseTracker"]

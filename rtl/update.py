@@ -22,8 +22,8 @@ from amaranth.lib.wiring import In, Out
 
 from .arith import saturate
 from .fft.r22sdf import fft_layout
-from .gauss import gauss_quadrant
-from .params import FixedParams, ilog2
+from .spec.gauss import gauss_quadrant
+from .spec.params import FixedParams, ilog2
 from .unused import mark_unused
 from .seqdiv import SeqDivider
 from .update_model import divide_model, update_model

@@ -22,7 +22,7 @@ i.e. the quotient is truncated toward zero and saturated symmetrically.
 
 import numpy as np
 
-from .fixed import saturate, to_object
+from .spec.fixed import saturate, to_object
 
 __all__ = ["update_model", "divide_model", "product_terms"]
 

@@ -14,7 +14,7 @@ from amaranth import Cat, Module, Mux, Signal, signed
 from amaranth.lib import fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from .params import FixedParams, ilog2
+from .spec.params import FixedParams, ilog2
 from .preproc import pixel_layout
 from .stream.window_model import extract_window
 

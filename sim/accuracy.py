@@ -16,8 +16,8 @@ import numpy as np
 
 from rtl.cmul_model import cmul_model
 from rtl.fft.model import fft2d
-from rtl.gauss import gauss_spectrum
-from rtl.params import FixedParams
+from rtl.spec.gauss import gauss_spectrum
+from rtl.spec.params import FixedParams
 from rtl.peak_model import peak_model, psr_model
 from rtl.preproc_model import preprocess
 from sw_ps.float_ref import fft_scaled, filter_from_ab, preprocess_float, psr_float, response_float

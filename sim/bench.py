@@ -40,12 +40,12 @@ def model_speed(frames=20):
 
 
 def cocotb_stream_speed(lines=24, width=3840):
-    from cocotb_tests.harness import BUILD, build_dir_for, run_cocotb
-    from rtl.build import emit_top
+    from rtl.flow.simulators import BUILD, build_dir_for, run_cocotb
+    from rtl.flow.build import emit_top
     name = "bench_cocotbext"
     top = emit_top(BUILD / name / "mosse_tracker.v")
     res = build_dir_for(name, "verilator") / "speed.json"
-    run_cocotb(sources=[top], toplevel="mosse_tracker", module="cocotb_tests.bench_tb",
+    run_cocotb(sources=[top], toplevel="mosse_tracker", module="sim.cosim.bench_tb",
                simulator="verilator", build_name=name,
                params=dict(lines=lines, width=width, result=str(res)))
     return json.loads(res.read_text())["cycles_per_s"]
@@ -59,7 +59,7 @@ def main(argv=None):
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     from sim.fft_sqnr import table
-    from sim.rtl_run import run_system
+    from sim.cosim.rtl_run import run_system
 
     print("bench: FFT SQNR ...", flush=True)
     sqnr = table()

@@ -16,7 +16,7 @@ tables and docs page of an earlier run without evaluating again, and with
 
 The RTL check
 -------------
-``mosse4k-rtl`` (the emitted Verilog under Verilator, :class:`sim.rtl_run.
+``mosse4k-rtl`` (the emitted Verilog under Verilator, :class:`sim.cosim.rtl_run.
 RtlTracker`) takes seconds (360x240) to 40 s (4K) a frame, so it never runs on the
 evaluation's sequences. It runs on the short *RTL check* sequences
 (``--rtl-sequences``, default :data:`DEFAULT_RTL_SEQUENCES`: Car4's first 40
@@ -403,24 +403,24 @@ class EvalOptions:
         return over.get(base, DEFAULT_SCALES.get(base, 1.0))
 
 
-RTL_MISSING = "mosse4k-rtl needs the RTL co-simulation (sim/rtl_run.py), not built yet"
+RTL_MISSING = "mosse4k-rtl needs the RTL co-simulation (sim/cosim/rtl_run.py), not built yet"
 
 
 def _rtl_class():
     try:
-        mod = importlib.import_module("sim.rtl_run")
+        mod = importlib.import_module("sim.cosim.rtl_run")
     except ModuleNotFoundError as e:
-        if e.name in ("sim.rtl_run", "sim"):
+        if e.name in ("sim.cosim.rtl_run", "sim"):
             raise TrackerUnavailable(RTL_MISSING) from None
-        raise TrackerUnavailable(f"mosse4k-rtl: sim/rtl_run.py does not import: {e}") from None
+        raise TrackerUnavailable(f"mosse4k-rtl: sim/cosim/rtl_run.py does not import: {e}") from None
     except Exception as e:      # a broken module is as unusable as a missing one
-        raise TrackerUnavailable(f"mosse4k-rtl: sim/rtl_run.py does not import: "
+        raise TrackerUnavailable(f"mosse4k-rtl: sim/cosim/rtl_run.py does not import: "
                                  f"{type(e).__name__}: {e}") from None
     cls = getattr(mod, "RtlTracker", None)
     if cls is None:
-        raise TrackerUnavailable(f"{RTL_MISSING} (sim/rtl_run.py has no RtlTracker class)")
+        raise TrackerUnavailable(f"{RTL_MISSING} (sim/cosim/rtl_run.py has no RtlTracker class)")
     try:
-        from cocotb_tests.harness import have_simulator
+        from rtl.flow.simulators import have_simulator
         have = have_simulator("verilator")
     except Exception as e:
         raise TrackerUnavailable(f"mosse4k-rtl: the cocotb harness does not import: "
@@ -526,7 +526,7 @@ TRACKERS = {s.name: s for s in (
     TrackerSpec("mosse4k-float", "ours", "float64 reference (sw_ps.float_tracker."
                 "FloatTracker), same gate", _build_float),
     TrackerSpec("mosse4k-rtl", "ours", "the emitted Verilog of the whole design under "
-                "Verilator through the system test bench (sim.rtl_run.RtlTracker), same "
+                "Verilator through the system test bench (sim.cosim.rtl_run.RtlTracker), same "
                 "gate; only on the RTL check sequences", _build_rtl,
                 check=lambda o: _rtl_class(), hardware=True),
     TrackerSpec("opencv-mosse", "correlation filter", "OpenCV legacy MOSSE",
@@ -1252,9 +1252,9 @@ def _seq_base(name):
 
 def _frame_clocks(size):
     """Clocks per frame of the raster the test bench streams at ``size``
-    (4 pixels a clock with blanking; ``sim.rtl_run``'s timing), or None."""
+    (4 pixels a clock with blanking; ``sim.cosim.rtl_run``'s timing), or None."""
     try:
-        from .rtl_run import _timing
+        from .cosim.rtl_run import _timing
         h_total, v_total = _timing(int(size[0]), int(size[1]))
     except Exception:
         return None
@@ -1262,9 +1262,9 @@ def _frame_clocks(size):
 
 
 def _min_frame_clocks():
-    """The bench's least clocks a frame below 1080p (``sim.rtl_run``)."""
+    """The bench's least clocks a frame below 1080p (``sim.cosim.rtl_run``)."""
     try:
-        from .rtl_run import MIN_FRAME_CLOCKS
+        from .cosim.rtl_run import MIN_FRAME_CLOCKS
         return int(MIN_FRAME_CLOCKS)
     except Exception:
         return 300_000
@@ -2528,7 +2528,7 @@ def _rtl_docs(results):
     parts = [f"## The RTL against the model (`{RTL_NAME}`)", "",
              f"`{RTL_NAME}` is the emitted Verilog of the whole design (`mosse_tracker`: "
              "video front end, tracker core, register file) under Verilator, driven by the "
-             "system test bench (`RtlTracker` in `sim/rtl_run.py`, `cocotb_tests/"
+             "system test bench (`RtlTracker` in `sim/cosim/rtl_run.py`, `cocotb_tests/"
              "system_tb.py`): every frame streams into the video input at 4 pixels a clock "
              "with the blanking of a raster of its size (CTA-861 4400 x 2250 at 4K), and "
              "the PS's work, initialising the filter and reading the result registers after "

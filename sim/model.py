@@ -20,15 +20,15 @@ import numpy as np
 
 from rtl.cmul_model import cmul_model
 from rtl.fft.model import fft2d
-from rtl.gauss import gauss_table
-from rtl.params import FixedParams
+from rtl.spec.gauss import gauss_table
+from rtl.spec.params import FixedParams
 from rtl.peak_model import displacement, peak_model, psr_model
 from rtl.preproc_model import hann_table, log_lut, preprocess
 from rtl.stream.grey_model import check_weights, grey_model
 from rtl.stream.window_model import clamp_position, extract_window
 from rtl.update_model import divide_model, update_model
 from sw_ps.init import InitConfig, init_filter, quantise_ab
-from .frames import box_at, box_centre, check_box, check_frame
+from sw_ps.frames import box_at, box_centre, check_box, check_frame
 
 __all__ = ["FixedTracker", "StepResult", "Flags"]
 

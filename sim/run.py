@@ -22,7 +22,7 @@ import time
 import cv2
 import numpy as np
 
-from .frames import box_at
+from sw_ps.frames import box_at
 from .metrics import evaluate
 from .model import FixedTracker
 
@@ -160,7 +160,7 @@ def main(argv=None):
         mismatches = None
         cycles = None
     else:
-        from .rtl_run import run_rtl
+        from .cosim.rtl_run import run_rtl
         res = run_rtl(scene, frames, simulator=a.backend, out=out, progress=not a.no_progress)
         mismatches = res["mismatches"]
         cycles = res["cycles_per_frame"]

@@ -8,8 +8,8 @@ controller onto the RTL's ``bram_*`` ports (same driver code, async bus).
 
 import numpy as np
 
-from rtl.params import FixedParams
-from . import layout
+from rtl.spec.params import FixedParams
+from rtl.spec import layout
 from .init import InitConfig, init_filter, quantise_ab
 
 __all__ = ["AxiBramController", "CoefBramModel", "PatchBramModel", "PsDriver"]

@@ -13,7 +13,7 @@ quantity is directly comparable with its fixed-point counterpart:
 
 import numpy as np
 
-from rtl.gauss import gauss_response, gauss_spectrum
+from rtl.spec.gauss import gauss_response, gauss_spectrum
 
 __all__ = ["luma", "preprocess_float", "hann_float", "fft_scaled", "filter_from_ab",
            "response_float", "psr_float", "gauss_canvas", "gauss_spectrum",
@@ -85,7 +85,7 @@ def gauss_canvas(params, ph, pw):
     """``g`` peaked at the centre ``(pw//2, ph//2)`` of a ``ph x pw`` canvas.
 
     Cropping the window out of the middle of the canvas and rolling it by
-    ``(-H/2, -W/2)`` gives :func:`rtl.gauss.gauss_response`; warping the canvas
+    ``(-H/2, -W/2)`` gives :func:`rtl.spec.gauss.gauss_response`; warping the canvas
     first gives the perturbed ``g_i`` of the initialisation.
     """
     s = float(params.gauss_sigma)

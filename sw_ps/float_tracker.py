@@ -11,9 +11,9 @@ at or beyond the frame border never fails.
 
 import numpy as np
 
-from rtl.params import FixedParams
+from rtl.spec.params import FixedParams
 from rtl.stream.window_model import clamp_position, extract_window
-from sim.frames import box_at, box_centre, check_box, check_frame
+from sw_ps.frames import box_at, box_centre, check_box, check_frame
 from .float_ref import (fft_scaled, filter_from_ab, gauss_spectrum, luma, preprocess_float,
                         psr_float, response_float)
 from .init import InitConfig, init_filter

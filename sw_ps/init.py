@@ -23,7 +23,7 @@ import math
 import cv2
 import numpy as np
 
-from rtl.params import FixedParams
+from rtl.spec.params import FixedParams
 from .float_ref import fft_scaled, gauss_canvas, preprocess_float
 
 __all__ = ["InitConfig", "init_filter", "quantise", "quantise_ab", "dequantise"]

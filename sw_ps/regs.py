@@ -2,7 +2,7 @@
 
 Offsets and field constants are written out here as a driver author would
 (the C side uses the generated ``mosse4k_regs.h``); ``tests/test_regmap.py``
-checks every one against :data:`rtl.regmap.REGISTERS`, in both directions.
+checks every one against :data:`rtl.spec.regmap.REGISTERS`, in both directions.
 
 Naming: ``<REG>`` is the byte offset, ``<REG>_<FIELD>_SHIFT`` and
 ``<REG>_<FIELD>_MASK`` (in place) locate every field, and a one-bit field

@@ -1,10 +1,10 @@
-"""The Verilog flow of ``rtl/build.py`` keeps Amaranth's semantics.
+"""The Verilog flow of ``rtl/flow/build.py`` keeps Amaranth's semantics.
 
 A combinational block with every kind of operand the ``widen_map.v`` rules
 rewrite (mixed widths and signedness, truncating and extending results,
 zero-width operands, shifts wider and narrower than their result, logical
 not of a vector, If/Elif priority and overlapping Switch cases that
-``pmuxtree`` turns into ``?:``) goes through ``rtl.build.convert`` and Icarus;
+``pmuxtree`` turns into ``?:``) goes through ``rtl.flow.build.convert`` and Icarus;
 every output must equal Amaranth's own simulation on random inputs.
 """
 
@@ -18,7 +18,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 from amaranth.sim import Simulator
 
-from rtl.build import convert, lint
+from rtl.flow.build import convert, lint
 
 OUTPUTS = {
     "add": signed(9), "sub_trunc": signed(6), "add_wide": signed(16), "sub_u": unsigned(14),

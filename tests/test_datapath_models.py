@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from rtl.cmul_model import cmul_model, expand_half
-from rtl.fixed import to_object
-from rtl.gauss import gauss_quadrant, gauss_spectrum, gauss_table
-from rtl.params import FixedParams
+from rtl.spec.fixed import to_object
+from rtl.spec.gauss import gauss_quadrant, gauss_spectrum, gauss_table
+from rtl.spec.params import FixedParams
 from rtl.peak_model import displacement, peak_model, psr_model
 from rtl.preproc_model import hann_table, log_lut, preprocess
 from rtl.stream.grey_model import grey_model

@@ -68,9 +68,9 @@ def run(tmp_path_factory):
             "--no-progress",
             "--docs", str(tmp / "docs" / "evaluation.md")]
     with pytest.MonkeyPatch.context() as mp:
-        # sim/rtl_run.py exists now; hide it to show the unavailable path (and
+        # sim/cosim/rtl_run.py exists now; hide it to show the unavailable path (and
         # so that no RTL check builds or runs the RTL here).
-        mp.setitem(sys.modules, "sim.rtl_run", None)
+        mp.setitem(sys.modules, "sim.cosim.rtl_run", None)
         ev.main(argv)
     return out, json.loads((out / "results.json").read_text()), tmp
 
@@ -156,9 +156,9 @@ def test_rtl_unavailable_is_recorded(run):
     _, r, tmp = run
     t = r["trackers"]["mosse4k-rtl"]
     assert t["available"] is False
-    assert "mosse4k-rtl needs the RTL co-simulation (sim/rtl_run.py), not built yet" in t["error"]
+    assert "mosse4k-rtl needs the RTL co-simulation (sim/cosim/rtl_run.py), not built yet" in t["error"]
     assert t["sequences"] == {} and t["mean"]["auc"] is None
-    assert any("sim/rtl_run.py" in e for e in r["errors"])
+    assert any("sim/cosim/rtl_run.py" in e for e in r["errors"])
     # the RTL check was requested (the defaults) but nothing of it ran
     chk = r["rtl_check"]
     assert chk["status"] == t["error"] and chk["sequences"] == {}
@@ -169,15 +169,15 @@ def test_rtl_unavailable_is_recorded(run):
 
 
 def test_rtl_unavailable_message(monkeypatch):
-    monkeypatch.setitem(sys.modules, "sim.rtl_run", None)
+    monkeypatch.setitem(sys.modules, "sim.cosim.rtl_run", None)
     why = ev.check_tracker("mosse4k-rtl", ev.EvalOptions())
-    assert why.startswith("mosse4k-rtl needs the RTL co-simulation (sim/rtl_run.py)")
+    assert why.startswith("mosse4k-rtl needs the RTL co-simulation (sim/cosim/rtl_run.py)")
     with pytest.raises(ev.TrackerUnavailable, match="not built yet"):
         ev.build_tracker("mosse4k-rtl")
 
 
 def test_rtl_without_verilator_is_unavailable(monkeypatch):
-    import cocotb_tests.harness as harness
+    import rtl.flow.simulators as harness
     monkeypatch.setattr(harness, "have_simulator", lambda sim: False)
     why = ev.check_tracker("mosse4k-rtl", ev.EvalOptions())
     assert why.startswith("mosse4k-rtl: Verilator is not installed")

@@ -4,9 +4,9 @@ the same R2^2 structure, and on its exactly predictable inputs."""
 import numpy as np
 import pytest
 
-from rtl.fixed import round_shift
+from rtl.spec.fixed import round_shift
 from rtl.fft.model import bitrev, fft1d, fft2d, stage_plan, twiddle_table
-from rtl.params import FixedParams
+from rtl.spec.params import FixedParams
 
 
 def scalar_r22(x, n, width, tw, scaling, mode, inverse):

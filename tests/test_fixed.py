@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from rtl.fixed import round_shift, saturate, to_object
+from rtl.spec.fixed import round_shift, saturate, to_object
 
 
 def ref_round(x, s, mode):

@@ -1,8 +1,8 @@
 """`make lint` as a test: verilator --lint-only -Wall on the emitted top
-level, with only the documented waivers of rtl/lint_waivers.vlt."""
+level, with only the documented waivers of rtl/flow/lint_waivers.vlt."""
 
-from cocotb_tests.harness import BUILD
-from rtl.build import emit_top, lint
+from rtl.flow.simulators import BUILD
+from rtl.flow.build import emit_top, lint
 
 
 def test_lint_clean():

@@ -1,6 +1,6 @@
 import pytest
 
-from rtl.params import FixedParams
+from rtl.spec.params import FixedParams
 
 
 def test_defaults_follow_the_paper():

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from rtl.params import FixedParams
-from sw_ps import layout
+from rtl.spec.params import FixedParams
+from rtl.spec import layout
 from sw_ps.driver import AxiBramController, CoefBramModel, PatchBramModel, PsDriver
 from sw_ps.float_ref import fft_scaled, preprocess_float
 from sw_ps.init import InitConfig, dequantise, init_filter, quantise, quantise_ab
@@ -36,7 +36,7 @@ def test_init_matches_definition_without_perturbation(rng):
     a, b = init_filter(patch, P, InitConfig(n_samples=1))
     win = patch[16:80, 16:80].astype(np.float64)
     f = fft_scaled(preprocess_float(win, P), P)
-    from rtl.gauss import gauss_spectrum
+    from rtl.spec.gauss import gauss_spectrum
     np.testing.assert_allclose(a, gauss_spectrum(P) * np.conj(f), atol=1e-15)
     np.testing.assert_allclose(b, np.abs(f) ** 2, atol=1e-15)
 
@@ -47,7 +47,7 @@ def test_b_comes_from_the_preprocessed_window(rng):
     patch = textured_patch(rng)
     a, b = init_filter(patch, P, InitConfig(n_samples=1))
     f = fft_scaled(preprocess_float(patch[16:80, 16:80], P), P)
-    from rtl.gauss import gauss_spectrum
+    from rtl.spec.gauss import gauss_spectrum
     ok = b > 1e-12
     np.testing.assert_allclose((a / b)[ok] * f[ok], gauss_spectrum(P)[ok], rtol=1e-9, atol=1e-12)
 

@@ -1,5 +1,5 @@
 """The register map's generated outputs and hand-written copies agree with
-``rtl/regmap.py``: ``docs/registers.md`` is fresh, the C header compiles and
+``rtl/spec/regmap.py``: ``docs/registers.md`` is fresh, the C header compiles and
 carries every value, and the PS driver's constants match both ways."""
 
 import pathlib
@@ -10,9 +10,9 @@ import subprocess
 import pytest
 
 import sw_ps.regs as swregs
-from rtl import regdoc
+from rtl.spec import regdoc
 from rtl.axil_regs import AxiLiteRegs, RegFileModel, config_constants
-from rtl.regmap import ADDR_WIDTH, ID_VALUE, REGISTERS, by_name
+from rtl.spec.regmap import ADDR_WIDTH, ID_VALUE, REGISTERS, by_name
 from sw_ps.regs import Regs
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -42,9 +42,9 @@ def test_map_sanity():
 
 
 def test_registers_md_is_fresh():
-    """Regenerate with ``python -m rtl.regdoc --docs docs/registers.md``."""
+    """Regenerate with ``python -m rtl.spec.regdoc --docs docs/registers.md``."""
     assert DOC.read_text() == regdoc.markdown(), \
-        "docs/registers.md is stale: run python -m rtl.regdoc --docs docs/registers.md"
+        "docs/registers.md is stale: run python -m rtl.spec.regdoc --docs docs/registers.md"
 
 
 def test_registers_md_content():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from rtl.params import FixedParams
+from rtl.spec.params import FixedParams
 from sim.model import FixedTracker
 from sw_ps.float_tracker import FloatTracker
 from sw_ps.init import InitConfig

@@ -33,7 +33,7 @@ from amaranth.lib import fifo, stream, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from ..params import ilog2, is_pow2
+from ..spec.params import ilog2, is_pow2
 from .model import fft2d as fft2d_model
 from .r22sdf import R22SDF, fft_layout
 

@@ -33,7 +33,7 @@ Arithmetic
 
 import numpy as np
 
-from ..fixed import round_shift, saturate
+from ..spec.fixed import round_shift, saturate
 
 __all__ = ["bitrev", "twiddle_table", "stage_plan", "fft1d", "fft2d"]
 

@@ -41,8 +41,8 @@ from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
 from ..arith import round_shift, saturate
-from ..fixed import ROUNDING_MODES
-from ..params import ilog2, is_pow2
+from ..spec.fixed import ROUNDING_MODES
+from ..spec.params import ilog2, is_pow2
 from .model import fft1d, stage_plan, twiddle_table
 
 __all__ = ["R22SDF", "fft_layout", "SRL_MAX"]

@@ -11,7 +11,7 @@ from amaranth import C, Cat, Module, Mux, Signal, signed
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from ..params import ilog2, is_pow2
+from ..spec.params import ilog2, is_pow2
 
 __all__ = ["BoxOverlay"]
 

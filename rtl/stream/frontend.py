@@ -31,7 +31,7 @@ from amaranth import Cat, Module, Mux, ResetSignal, Signal
 from amaranth.lib import data, fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from ..params import is_pow2
+from ..spec.params import is_pow2
 from .box import BoxOverlay
 from .framing import FrameTracker
 from .grey import GreyLanes

@@ -23,7 +23,7 @@ from amaranth import Module, Mux, Signal, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from ..params import is_pow2
+from ..spec.params import is_pow2
 
 __all__ = ["PixelSerializer", "entry_layout", "big_layout"]
 

@@ -8,7 +8,7 @@ import pytest
 from amaranth.sim import Simulator
 
 from rtl.axil_regs import (RESP_OKAY, RESP_SLVERR, AxiLiteRegs, RegFileModel, config_constants)
-from rtl.regmap import ADDR_WIDTH, ID_VALUE, REGISTERS, Field, Register, by_name
+from rtl.spec.regmap import ADDR_WIDTH, ID_VALUE, REGISTERS, Field, Register, by_name
 
 CONST = config_constants()
 #: Unmapped word addresses: holes in the map, just past it, the top of the window.

@@ -7,8 +7,8 @@ from amaranth.sim import Simulator
 
 from rtl.cmul import CorrelationMultiplier
 from rtl.cmul_model import cmul_model
-from rtl.fixed import to_object
-from rtl.params import FixedParams
+from rtl.spec.fixed import to_object
+from rtl.spec.params import FixedParams
 
 
 def test_bit_exact_with_backpressure(rng):

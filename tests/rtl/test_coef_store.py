@@ -1,13 +1,13 @@
 """Coefficient and patch stores: the PS port's layout, strobes and
-read-only parts, against sw_ps.layout."""
+read-only parts, against rtl.spec.layout."""
 
 import numpy as np
 from amaranth.sim import Simulator
 
 from rtl.coef_store import CoefStore
-from rtl.params import FixedParams
+from rtl.spec.params import FixedParams
 from rtl.patch_store import PatchStore
-from sw_ps import layout
+from rtl.spec import layout
 
 P = FixedParams(win_w=16, win_h=8, psr_exclude=5)
 

@@ -9,11 +9,11 @@ from amaranth import Module
 from amaranth.sim import Simulator
 
 from rtl.core import TrackerCore
-from rtl.params import FixedParams
+from rtl.spec.params import FixedParams
 from rtl.stream.grey_model import grey_model
 from sim.model import FixedTracker
 from sim.scenes import Scene, SceneConfig
-from sw_ps import layout
+from rtl.spec import layout
 from sw_ps.init import InitConfig
 
 P = FixedParams(win_w=16, win_h=16, psr_exclude=5)

@@ -7,7 +7,7 @@ from amaranth import Module
 from amaranth.lib.memory import Memory
 from amaranth.sim import Simulator
 
-from rtl.params import FixedParams
+from rtl.spec.params import FixedParams
 from rtl.peak import PeakPsr
 from rtl.peak_model import displacement, peak_model, psr_model
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from rtl.params import FixedParams
+from rtl.spec.params import FixedParams
 from rtl.preproc import Preprocessor
 from rtl.preproc_model import preprocess
 

@@ -6,9 +6,9 @@ from amaranth import Module
 from amaranth.lib.memory import Memory
 from amaranth.sim import Simulator
 
-from rtl.fixed import to_object
-from rtl.gauss import gauss_table
-from rtl.params import FixedParams
+from rtl.spec.fixed import to_object
+from rtl.spec.gauss import gauss_table
+from rtl.spec.params import FixedParams
 from rtl.update import UpdateUnit
 from rtl.update_model import divide_model, update_model
 

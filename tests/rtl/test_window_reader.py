@@ -6,7 +6,7 @@ from amaranth import Module
 from amaranth.lib.memory import Memory
 from amaranth.sim import Simulator
 
-from rtl.params import FixedParams
+from rtl.spec.params import FixedParams
 from rtl.stream.window_model import extract_window
 from rtl.window_reader import WindowReader
 

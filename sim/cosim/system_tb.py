@@ -22,14 +22,15 @@ import numpy as np
 from cocotb.triggers import ClockCycles, Event, FallingEdge, First, RisingEdge, Timer
 from cocotbext.axi import AxiLiteBus, AxiLiteMaster
 
-from cocotb_tests.bram_ctrl import AsyncBus, AxiBramController
-from cocotb_tests.harness import cocotb_params
-from rtl.params import FixedParams
+from sim.cosim.bram_ctrl import AsyncBus, AxiBramController
+from rtl.flow.simulators import cocotb_params
+from rtl.spec.params import FixedParams
 from rtl.stream.box_model import draw_box
 from sim.model import FixedTracker
 from sim.scenes import get_scene
 from sim.video_io import frame_to_tb_bytes, tb_bytes_to_frame
-from sw_ps import layout, regs
+from rtl.spec import layout
+from sw_ps import regs
 from sw_ps.init import InitConfig, init_filter, quantise_ab
 
 P = cocotb_params()
@@ -306,7 +307,7 @@ def _write_json(path, obj):
 
 @cocotb.test()
 async def system_server(dut):
-    """The RTL as a tracker (sim.rtl_run.RtlTracker): frames arrive one at a
+    """The RTL as a tracker (sim.cosim.rtl_run.RtlTracker): frames arrive one at a
     time as ``frame_<k>.npy`` in ``serve_dir``; the frame's result goes to
     ``result_<k>.json``; ``done`` ends the run. The simulator stands still
     while it waits for the next frame."""
@@ -319,7 +320,7 @@ async def system_server(dut):
     init = json.loads((d / "init.json").read_text())
     frame0 = np.load(d / "frame_0.npy")
     from rtl.stream.window_model import clamp_position
-    from sim.frames import box_centre
+    from sw_ps.frames import box_centre
     x0, y0 = clamp_position(*box_centre(init["box"]), frame0.shape[1], frame0.shape[0])
     bw, bh = int(round(init["box"][2])), int(round(init["box"][3]))
     await ps_initialise(tb, params, frame0, x0, y0, bw, bh, InitConfig(seed=init.get("seed", 0)))

@@ -1,5 +1,5 @@
 """The RTL backend of ``make sim``: the cocotb system test of the emitted
-Verilog (``cocotb_tests/system_tb.py``) on Verilator or Icarus, with the
+Verilog (``sim/cosim/system_tb.py``) on Verilator or Icarus, with the
 bit-exact model alongside.
 
 ``run_system(...)`` builds (once per configuration) and runs it, and returns
@@ -10,12 +10,12 @@ report.
 import json
 import pathlib
 
-from cocotb_tests.harness import BUILD, build_dir_for, run_cocotb
+from rtl.flow.simulators import BUILD, build_dir_for, run_cocotb
 
 __all__ = ["run_system", "run_rtl", "RtlTracker", "TIMING", "HDL"]
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-HDL = ROOT / "cocotb_tests" / "hdl" / "tb_mosse.v"
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+HDL = pathlib.Path(__file__).resolve().parent / "hdl" / "tb_mosse.v"
 #: CTA-861 total sizes: 3840x2160 @ 60 (594 MHz pixel clock = 148.5 MHz at 4 ppc):
 #: 4400 x 2250, 1100 clocks a line; 1920x1080 @ 60: 2200 x 1125; 1280x720 @ 60:
 #: 1650 x 750 (309 k clocks a frame at 4 ppc, still more than a frame's processing).
@@ -42,7 +42,7 @@ def run_system(*, sequence, frames, simulator="verilator", width=3840, height=21
     With ``video_dir``, the output video of the tracked frames is kept there
     as downscaled PNGs (``out_NNN.png``) before the raw files are removed.
     """
-    from rtl.build import emit_top
+    from rtl.flow.build import emit_top
     h_total, v_total = _timing(width, height)
     # the frame size is a Verilog parameter of the bench: one build per size
     build_name = f"{name or 'system'}_{width}x{height}"
@@ -57,7 +57,7 @@ def run_system(*, sequence, frames, simulator="verilator", width=3840, height=21
                   check_coefs=check_coefs, psr_threshold=psr_threshold, result=str(result))
     hdl = dict(WIDTH=width, HEIGHT=height, H_TOTAL=h_total, V_TOTAL=v_total)
     try:
-        run_cocotb(sources=[top, HDL], toplevel="tb_mosse", module="cocotb_tests.system_tb",
+        run_cocotb(sources=[top, HDL], toplevel="tb_mosse", module="sim.cosim.system_tb",
                    simulator=simulator, build_name=build_name, params=params, timing=True,
                    hdl_parameters=hdl, test_filter="system_4k")
     finally:
@@ -72,7 +72,7 @@ def run_system(*, sequence, frames, simulator="verilator", width=3840, height=21
 
 def _save_video(work, video_dir, width, height, scale):
     import cv2
-    from .video_io import tb_bytes_to_frame
+    from ..video_io import tb_bytes_to_frame
     video_dir = pathlib.Path(video_dir)
     video_dir.mkdir(parents=True, exist_ok=True)
     outs = sorted(work.glob("out_*.bin"), key=lambda f: int(f.stem.split("_")[1]))
@@ -85,7 +85,7 @@ def _save_video(work, video_dir, width, height, scale):
 
 def run_rtl(scene, frames, simulator="verilator", out=None, progress=True):
     """``sim/run.py`` backend: positions, boxes, steps and the RTL's figures."""
-    from .frames import box_at
+    from sw_ps.frames import box_at
     video = pathlib.Path(out) / "video" if out is not None else None
     res = run_system(sequence=scene.config.name, frames=frames, simulator=simulator,
                      width=scene.config.width, height=scene.config.height,
@@ -106,7 +106,7 @@ class RtlTracker:
     """The emitted RTL as a tracker with ``FixedTracker``'s interface.
 
     ``init`` starts the co-simulation (``system_server`` in
-    ``cocotb_tests/system_tb.py``) in a child process for the frame size;
+    ``sim/cosim/system_tb.py``) in a child process for the frame size;
     ``update`` hands it one frame and waits for the RTL's result, read over
     AXI4-Lite as the PS would. The bench initialises the filter exactly as
     the PS does. One build serves every run of the same frame size.
@@ -123,7 +123,7 @@ class RtlTracker:
     name = "mosse4k-rtl"
 
     def __init__(self, params=None, *, psr_threshold=0.0, simulator="verilator", timeout_s=900.0):
-        from rtl.params import FixedParams
+        from rtl.spec.params import FixedParams
         if params is not None and params != FixedParams():
             raise ValueError("RtlTracker runs the default FixedParams (the emitted design)")
         if not isinstance(psr_threshold, (int, float)) or psr_threshold < 0:
@@ -140,7 +140,7 @@ class RtlTracker:
         import sys
         import tempfile
         import numpy as np
-        from .frames import check_box, check_frame
+        from sw_ps.frames import check_box, check_frame
         check_frame(frame)
         check_box(box, frame.shape)
         h, w = frame.shape[:2]
@@ -154,7 +154,7 @@ class RtlTracker:
         self.k = 0
         self.log = open(self.dir / "sim.log", "w")
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "sim.rtl_run", "--serve", str(self.dir), "--width", str(w),
+            [sys.executable, "-m", "sim.cosim.rtl_run", "--serve", str(self.dir), "--width", str(w),
              "--height", str(h), "--simulator", self.simulator],
             cwd=str(ROOT), stdout=self.log, stderr=subprocess.STDOUT, env=dict(os.environ))
         init = self._wait(self.dir / "ready.json")
@@ -175,7 +175,7 @@ class RtlTracker:
 
     def update(self, frame):
         import numpy as np
-        from .frames import box_at, check_frame
+        from sw_ps.frames import box_at, check_frame
         check_frame(frame)
         self.k += 1
         tmp = self.dir / f"frame_{self.k}.tmp.npy"
@@ -216,11 +216,11 @@ def _serve(argv=None):
     ap.add_argument("--height", type=int, required=True)
     ap.add_argument("--simulator", default="verilator")
     a = ap.parse_args(argv)
-    from rtl.build import emit_top
+    from rtl.flow.build import emit_top
     h_total, v_total = _timing(a.width, a.height)
     name = f"serve_{a.width}x{a.height}"
     top = emit_top(BUILD / name / "mosse_tracker.v")
-    run_cocotb(sources=[top, HDL], toplevel="tb_mosse", module="cocotb_tests.system_tb",
+    run_cocotb(sources=[top, HDL], toplevel="tb_mosse", module="sim.cosim.system_tb",
                simulator=a.simulator, build_name=name, timing=True, test_filter="system_server",
                params=dict(serve_dir=a.serve, workdir=a.serve, width=a.width, height=a.height),
                hdl_parameters=dict(WIDTH=a.width, HEIGHT=a.height, H_TOTAL=h_total,

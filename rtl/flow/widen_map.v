@@ -1,4 +1,4 @@
-// Techmap rules for rtl/build.py: every operand width written out explicitly.
+// Techmap rules for rtl/flow/build.py: every operand width written out explicitly.
 // Each rule maps a cell to the same cell type (_TECHMAP_PLACEHOLDER_ takes the type of
 // the cell it replaces) with equal operand widths, extending or truncating an operand
 // as Yosys (and Amaranth) define it; _TECHMAP_FAIL_ stops the recursion once the widths

@@ -12,7 +12,7 @@ from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
 
-from cocotb_tests.harness import cocotb_params
+from rtl.flow.simulators import cocotb_params
 from sim.video_io import frame_to_beat_ints
 
 P = cocotb_params()

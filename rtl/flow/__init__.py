@@ -1,0 +1,1 @@
+"""The flow layer: Verilog emission, lint, synthesis and the simulator environment."""

@@ -1,0 +1,1 @@
+"""Co-simulation of the emitted Verilog: the system bench, emulated AXI BRAM controllers, the RTL tracker."""
