@@ -9,19 +9,22 @@ SEQ    ?=
 SIM    ?= verilator
 JOBS   ?= auto
 
-.PHONY: all venv sim test test-fast bench synth verilog lint eval scenes docs clean distclean help
+.PHONY: all venv sim test test-fast lint-imports bench synth verilog lint eval scenes docs clean distclean help
 
 help:
-	@echo "make sim      - run the default synthetic 4K sequence (FRAMES=, SEQ=, SIM=verilator|icarus|model)"
-	@echo "make test     - all tests (pytest, cocotb, lint)"
-	@echo "make bench    - benchmarks, writes build/bench/bench.json"
-	@echo "make synth    - Yosys synth_xilinx resource counts, writes build/synth/resources.json"
-	@echo "make verilog  - emit build/verilog/*.v and the register header"
-	@echo "make lint     - verilator --lint-only -Wall on the emitted Verilog"
-	@echo "make eval     - tracker evaluation, writes build/eval/ and docs/evaluation.md"
-	@echo "make scenes   - write the synthetic suite to build/scenes in OTB layout"
-	@echo "make docs     - regenerate generated documentation"
-	@echo "make clean    - remove build/; make distclean also removes $(VENV)"
+	@echo "make all          - verilog, lint, docs and test"
+	@echo "make sim          - run the default synthetic 4K sequence (FRAMES=, SEQ=, SIM=verilator|icarus|model)"
+	@echo "make test         - all tests (pytest, cocotb, lint, import layers)"
+	@echo "make test-fast    - the tests without the long 4K simulations (pytest -m \"not long\")"
+	@echo "make lint-imports - the import-layer contracts of pyproject.toml"
+	@echo "make bench        - benchmarks, writes build/bench/bench.json"
+	@echo "make synth        - Yosys synth_xilinx resource counts, writes build/synth/resources.json"
+	@echo "make verilog      - emit build/verilog/*.v and the register header"
+	@echo "make lint         - verilator --lint-only -Wall on the emitted Verilog"
+	@echo "make eval         - tracker evaluation, writes build/eval/ and docs/evaluation.md"
+	@echo "make scenes       - write the synthetic suite to build/scenes in OTB layout"
+	@echo "make docs         - regenerate the generated documentation (docs/registers.md)"
+	@echo "make clean        - remove build/; make distclean also removes $(VENV)"
 
 venv: $(STAMP)
 
@@ -34,8 +37,19 @@ $(STAMP): pyproject.toml
 sim: $(STAMP)
 	$(PY) -m sim.run $(if $(FRAMES),--frames $(FRAMES)) $(if $(SEQ),--sequence $(SEQ)) --backend $(SIM) --out build/sim
 
+all: verilog lint docs test
+
 test: $(STAMP)
 	$(PY) -m pytest -n $(JOBS) --maxschedchunk 1 -q
+
+test-fast: $(STAMP)
+	$(PY) -m pytest -n $(JOBS) -q -m "not long"
+
+lint-imports: $(STAMP)
+	$(VENV)/bin/lint-imports
+
+docs: $(STAMP)
+	$(PY) -m rtl.spec.regdoc --docs docs/registers.md
 
 bench: $(STAMP)
 	@mkdir -p build/bench

@@ -38,6 +38,9 @@ LONG = ("cocotb_tests/test_system.py::test_system[icarus]",
 
 def pytest_collection_modifyitems(session, config, items):
     by_id = {it.nodeid: it for it in items}
+    for n in LONG:
+        if n in by_id:
+            by_id[n].add_marker(pytest.mark.long)
     long = [by_id[n] for n in LONG if n in by_id]
     rest = [it for it in items if it.nodeid not in LONG]
     if len(long) == len(LONG) and rest:
