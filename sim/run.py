@@ -22,6 +22,7 @@ import time
 import cv2
 import numpy as np
 
+from rtl.spec.params import FixedParams
 from sw_ps.frames import box_at
 from .metrics import evaluate
 from .model import FixedTracker
@@ -134,6 +135,25 @@ def run_model(scene, frames, progress=True):
                 flags=trk.flags.as_dict())
 
 
+def _fail(message):
+    """One line on stderr and exit status 2, as argparse does for a bad option."""
+    print(f"python -m sim.run: error: {message}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+def _writable_dir(path):
+    """``path`` as a directory we can write into, or :func:`_fail` saying why not."""
+    out = pathlib.Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as e:
+        _fail(f"--out {path}: cannot write there ({e.strerror or e})")
+    return out
+
+
 def main(argv=None):
     from .scenes import DEFAULT_SEQUENCE, SUITE, get_scene
     ap = argparse.ArgumentParser(description="Run a synthetic sequence through the tracker.")
@@ -148,12 +168,14 @@ def main(argv=None):
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
     if a.frames is not None and a.frames < 2:
-        ap.error(f"--frames {a.frames}: need at least 2 (one to initialise, one to track)")
+        _fail(f"--frames {a.frames}: need at least 2 (one to initialise, one to track)")
     over = {k: v for k, v in (("width", a.width), ("height", a.height)) if v is not None}
-    scene = get_scene(a.sequence, **over)
+    try:
+        scene = get_scene(a.sequence, **over)
+    except (TypeError, ValueError) as e:
+        _fail(str(e))
     frames = min(a.frames or (30 if a.backend == "model" else 9), len(scene))
-    out = pathlib.Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _writable_dir(a.out)
     t0 = time.perf_counter()
     if a.backend == "model":
         res = run_model(scene, frames, progress=not a.no_progress)
@@ -166,6 +188,7 @@ def main(argv=None):
         cycles = res["cycles_per_frame"]
         annotate_video(out / "video", scene, res["boxes"], out / "video.gif")
     wall = time.perf_counter() - t0
+    psr_one = 1 << FixedParams().psr_frac      # PSR registers are unsigned Q.psr_frac
     gt = scene.boxes()[:frames]
     ev = evaluate(res["boxes"], gt, res["seconds"])
     report = dict(
@@ -184,7 +207,7 @@ def main(argv=None):
         auc=ev["auc"],
         rtl_model_mismatches=mismatches,
         cycles_per_frame=cycles,
-        psr=[s["psr"] / 65536.0 if s["psr"] is not None else None for s in res["steps"]],
+        psr=[s["psr"] / psr_one if s["psr"] is not None else None for s in res["steps"]],
         updated=[s["updated"] for s in res["steps"]],
         flags=res.get("flags"),
         tracker_fps=ev["fps"],
