@@ -28,25 +28,23 @@ import argparse
 import dataclasses
 import json
 import math
-import numbers
 import pathlib
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
+from .scene_config import ATTRIBUTES, SceneConfig, _is_int
+from .scene_sprites import _fish_sprite, _occluder_sprite, _smoothstep
 from .underwater import (LOWRES, ONE, SNOW_COLOUR, apply_colour_maps, colour_maps, depth_map,
                          draw_particles, motion_blur, quantise_maps, snow_particles)
+# One seeded generator per key: the definition the underwater-ize transform uses.
+from .underwater import _rng
 from .underwater import fbm as _fbm
 from .underwater import line_kernel as _line_kernel
 
 __all__ = ["ATTRIBUTES", "SceneConfig", "Scene", "SUITE", "DEFAULT_SEQUENCE", "get_scene",
            "easy_suite", "write_otb", "main"]
-
-ATTRIBUTES = ("turbidity", "colour_cast", "low_contrast", "blur", "marine_snow", "caustics",
-              "occlusion", "distractors", "camera_shake")
-
-WATER_TYPES = ("green", "blue")
 
 # Stream ids of the seeded generators. Static streams use keys
 # [seed, _STATIC, id], per-frame ones [seed, k, id]; the id ranges are
@@ -66,140 +64,8 @@ _REF_FRAMES = 150      # trajectory length the motion is designed over
 
 
 # ----------------------------------------------------------------------------
-# configuration and validation
-# ----------------------------------------------------------------------------
-
-def _is_int(v):
-    return isinstance(v, numbers.Integral) and not isinstance(v, bool)
-
-
-def _is_real(v):
-    return isinstance(v, numbers.Real) and not isinstance(v, bool)
-
-
-@dataclass(frozen=True)
-class SceneConfig:
-    """Parameters of one synthetic sequence.
-
-    Parameters
-    ----------
-    name : str
-        Sequence name (also the OTB folder name).
-    width, height : int
-        Frame size in pixels; ``width`` a multiple of 4 (4 pixels a clock).
-    frames : int
-        Number of frames, >= 1.
-    seed : int
-        Seed (>= 0) of every random choice of the sequence.
-    target_size : int
-        Nominal side of the target in pixels, 8..200. The target's box is
-        about ``1.1 x 0.65`` times this.
-    max_speed : float
-        Upper bound (px/frame) of the target centre's speed, camera shake
-        excluded.
-    attributes : tuple of str
-        Subset of :data:`ATTRIBUTES` (stored in canonical order).
-    strength : float
-        0..2, scales every degradation (0.5 is "easy").
-    water : {"green", "blue"}
-        Colour of the backscatter and of the colour cast.
-    n_distractors : int
-        Number of distractors (1..3) when ``"distractors"`` is on.
-    render_target : bool
-        Draw the target (False gives the same frames without it, for
-        analysis; the ground truth is unchanged).
-
-    Raises
-    ------
-    TypeError, ValueError
-        A parameter of the wrong type or out of range; the message names it.
-    """
-    name: str
-    width: int = 3840
-    height: int = 2160
-    frames: int = 60
-    seed: int = 0
-    target_size: int = 40
-    max_speed: float = 6.0
-    attributes: tuple = ()
-    strength: float = 1.0
-    water: str = "green"
-    n_distractors: int = 2
-    render_target: bool = True
-
-    def __post_init__(self):
-        if not isinstance(self.name, str) or not self.name.strip():
-            raise TypeError(f"name must be a non-empty string, got {self.name!r}")
-        if any(c in self.name for c in "/\\") or self.name in (".", ".."):
-            raise ValueError(f"name {self.name!r} must not contain path separators")
-        for key in ("width", "height", "frames", "seed", "target_size", "n_distractors"):
-            v = getattr(self, key)
-            if not _is_int(v):
-                raise TypeError(f"{key} must be an int, got {v!r} ({type(v).__name__})")
-        if self.width <= 0 or self.height <= 0:
-            raise ValueError(f"frame size {self.width!r}x{self.height!r} must be positive")
-        if self.width % 4:
-            raise ValueError(f"width {self.width} is not a multiple of 4 (4 pixels a clock)")
-        if self.frames < 1:
-            raise ValueError(f"frames {self.frames} must be >= 1")
-        if self.seed < 0:
-            raise ValueError(f"seed {self.seed} must be >= 0")
-        if not 8 <= self.target_size <= 200:
-            raise ValueError(f"target_size {self.target_size} is out of range 8..200")
-        if min(self.width, self.height) < 4 * self.target_size:
-            raise ValueError(f"target_size {self.target_size} is too big for the "
-                             f"{self.width}x{self.height} frame (needs a side of at least "
-                             f"{4 * self.target_size})")
-        for key in ("max_speed", "strength"):
-            v = getattr(self, key)
-            if not _is_real(v) or not math.isfinite(v):
-                raise TypeError(f"{key} must be a finite number, got {v!r}")
-        if self.max_speed < 0:
-            raise ValueError(f"max_speed {self.max_speed} must be >= 0")
-        if not 0 <= self.strength <= 2:
-            raise ValueError(f"strength {self.strength} is out of range 0..2")
-        if self.water not in WATER_TYPES:
-            raise ValueError(f"water {self.water!r} is not one of {WATER_TYPES}")
-        if not 1 <= self.n_distractors <= 3:
-            raise ValueError(f"n_distractors {self.n_distractors} is out of range 1..3")
-        if not isinstance(self.render_target, (bool, np.bool_)):
-            raise TypeError(f"render_target must be a bool, got {self.render_target!r}")
-        attrs = self.attributes
-        if isinstance(attrs, str) or not isinstance(attrs, (tuple, list, set, frozenset)):
-            raise TypeError(f"attributes must be a tuple of names, got {attrs!r}")
-        bad = [a for a in attrs if a not in ATTRIBUTES]
-        if bad:
-            raise ValueError(f"unknown attributes {bad!r}; known: {', '.join(ATTRIBUTES)}")
-        object.__setattr__(self, "attributes", tuple(a for a in ATTRIBUTES if a in attrs))
-        # Plain Python types, so configs compare equal and serialise to JSON.
-        for key in ("width", "height", "frames", "seed", "target_size", "n_distractors"):
-            object.__setattr__(self, key, int(getattr(self, key)))
-        for key in ("max_speed", "strength"):
-            object.__setattr__(self, key, float(getattr(self, key)))
-        object.__setattr__(self, "render_target", bool(self.render_target))
-
-    def as_dict(self):
-        """The configuration as a JSON-ready dict."""
-        d = dataclasses.asdict(self)
-        d["attributes"] = list(self.attributes)
-        return d
-
-
-# ----------------------------------------------------------------------------
 # small helpers
 # ----------------------------------------------------------------------------
-
-def _rng(seed, *key):
-    return np.random.default_rng([seed, *key])
-
-
-def _smoothstep(e0, e1, x):
-    """Hermite step from 0 at ``e0`` to 1 at ``e1`` (float32, new array)."""
-    t = (x - np.float32(e0)) * np.float32(1 / (e1 - e0))
-    np.minimum(t, 1, out=t)
-    np.maximum(t, 0, out=t)
-    return t * t * (3 - 2 * t)
-
 
 def _check_index(k, n):
     if not _is_int(k):
@@ -208,158 +74,6 @@ def _check_index(k, n):
     if not -n <= k < n:
         raise IndexError(f"frame index {k} is out of range for {n} frames")
     return k % n
-
-
-class _Sprite:
-    """A premultiplied RGBA image (float32, 0..255) placed by an affine map.
-
-    ``anchor`` is the sprite point that lands on the requested centre;
-    ``points`` (relative to the anchor) outline the shape for boxes.
-    """
-
-    def __init__(self, rgba, anchor, points=None):
-        self.rgba = np.ascontiguousarray(rgba, np.float32)
-        self.alpha = np.ascontiguousarray(self.rgba[..., 3])
-        self.anchor = np.asarray(anchor, np.float64)
-        self.points = points
-        h, w = self.alpha.shape
-        self.corners = np.array([[0, 0], [w, 0], [0, h], [w, h]], np.float64) - self.anchor
-
-    @staticmethod
-    def matrix(centre, angle, scale):
-        """2x3 map from anchor-relative sprite coords to image coords."""
-        c, s = math.cos(angle) * scale, math.sin(angle) * scale
-        return np.array([[c, -s, centre[0]], [s, c, centre[1]]], np.float64)
-
-    def roi(self, m, pad, shape):
-        """Integer image ROI ``(x0, y0, x1, y1)`` covering the placed sprite."""
-        pts = self.corners @ m[:, :2].T + m[:, 2]
-        x0 = max(int(math.floor(pts[:, 0].min())) - pad, 0)
-        y0 = max(int(math.floor(pts[:, 1].min())) - pad, 0)
-        x1 = min(int(math.ceil(pts[:, 0].max())) + pad + 1, shape[1])
-        y1 = min(int(math.ceil(pts[:, 1].max())) + pad + 1, shape[0])
-        return x0, y0, x1, y1
-
-    def warp(self, img, m, roi):
-        """``img`` (rgba or alpha) warped into the ROI."""
-        x0, y0, x1, y1 = roi
-        # Sprite pixel j is centred on sprite coord j; image pixel i spans
-        # [i, i+1) (the box convention), so its centre is image coord i + 0.5.
-        a = m[:, :2]
-        t = m[:, 2] - a @ self.anchor - 0.5 - (x0, y0)
-        mm = np.hstack([a, t[:, None]])
-        return cv2.warpAffine(img, mm, (x1 - x0, y1 - y0), flags=cv2.INTER_LINEAR,
-                              borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-
-    def draw(self, frame, centre, angle, scale, blur=None):
-        """Alpha-composite onto ``frame`` (uint8 RGB, in place).
-
-        ``blur`` is a motion-blur kernel applied to the premultiplied sprite,
-        which blurs colour and coverage consistently.
-        """
-        m = self.matrix(centre, angle, scale)
-        pad = 2 + (blur.shape[0] // 2 if blur is not None else 0)
-        roi = self.roi(m, pad, frame.shape)
-        x0, y0, x1, y1 = roi
-        if x1 <= x0 or y1 <= y0:
-            return
-        w = self.warp(self.rgba, m, roi)
-        if blur is not None:
-            w = cv2.filter2D(w, -1, blur, borderType=cv2.BORDER_CONSTANT)
-        a = w[..., 3:4]
-        dst = frame[y0:y1, x0:x1]
-        out = dst.astype(np.float32) * (1 - a) + w[..., :3]
-        np.clip(out + 0.5, 0, 255, out=out)
-        dst[...] = out.astype(np.uint8)
-
-
-def _fish_sprite(rng, size, palette=None, facing=1):
-    """A fish-like textured sprite: ellipse body plus tail, stripes and spots.
-
-    Returns the sprite and the palette used (distractors reuse it jittered).
-    """
-    s = float(size)
-    a, b = 0.42 * s, 0.31 * s                     # body semi-axes
-    tail_len, tail_h = 0.24 * s, 0.22 * s
-    # Shape points in a frame with the body centre at the origin, head at +x.
-    phi = np.linspace(0, 2 * np.pi, 72, endpoint=False)
-    body = np.stack([a * np.cos(phi), b * np.sin(phi)], 1)
-    tail = np.array([[-0.78 * a, 0.0], [-a - tail_len, -tail_h], [-a - 0.7 * tail_len, 0.0],
-                     [-a - tail_len, tail_h]])
-    pts = np.vstack([body, tail])
-    if facing < 0:
-        pts[:, 0] = -pts[:, 0]
-    lo, hi = pts.min(0), pts.max(0)
-    pad = 4
-    w = int(math.ceil(hi[0] - lo[0])) + 2 * pad + 1
-    h = int(math.ceil(hi[1] - lo[1])) + 2 * pad + 1
-    origin = pad - lo                              # sprite coords of the body centre
-    # Coverage from a 4x supersampled fill, so the edge is anti-aliased.
-    ss = 4
-    cov = np.zeros((h * ss, w * ss), np.uint8)
-    shift = 4
-
-    def poly(p):
-        q = ((p + origin + 0.5) * ss - 0.5) * (1 << shift)
-        return np.round(q).astype(np.int32).reshape(-1, 1, 2)
-
-    cv2.fillPoly(cov, [poly(body), poly(tail if facing > 0 else tail * [-1, 1])], 255,
-                 lineType=cv2.LINE_8, shift=shift)
-    alpha = cv2.resize(cov.astype(np.float32) / 255, (w, h), interpolation=cv2.INTER_AREA)
-    alpha = cv2.GaussianBlur(alpha, (0, 0), 0.6)
-
-    if palette is None:
-        bases = [(226, 188, 72), (232, 150, 66), (196, 200, 206), (215, 205, 120)]
-        base = np.array(bases[int(rng.integers(len(bases)))], np.float32)
-        palette = dict(base=base, stripe=float(rng.uniform(0.42, 0.55)),
-                       period=float(rng.uniform(0.16, 0.24)), n_spots=int(rng.integers(3, 7)))
-    base = palette["base"]
-    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
-    u = (xx - origin[0]) * facing / s              # along the body, head at +
-    v = (yy - origin[1]) / s
-    # Wavy vertical stripes: the texture a correlation filter locks onto.
-    wav = 0.5 + 0.5 * np.sin(2 * np.pi * u / palette["period"] + 2.2 * np.sin(2 * np.pi * v * 1.6)
-                             + rng.uniform(0, 2 * np.pi))
-    shade = 1 - (1 - palette["stripe"]) * _smoothstep(0.55, 0.75, wav)
-    shade *= 1 + 0.25 * np.clip(v / 0.31, -1, 1)   # lighter belly, darker back
-    shade = shade * (1 + 0.12 * cv2.resize(rng.standard_normal((h // 3 + 2, w // 3 + 2))
-                                           .astype(np.float32), (w, h)))
-    for _ in range(palette["n_spots"]):
-        cu, cv = rng.uniform(-0.3, 0.3), rng.uniform(-0.18, 0.18)
-        rs = rng.uniform(0.035, 0.06)
-        shade *= 1 - 0.45 * np.exp(-((u - cu) ** 2 + (v - cv) ** 2) / (2 * rs * rs))
-    # Eye: dark pupil in a light ring, a strong local feature near the head.
-    d2 = (u - 0.27) ** 2 + (v + 0.05) ** 2
-    shade = np.where(d2 < 0.05 ** 2, 0.25, np.where(d2 < 0.075 ** 2, 1.25, shade))
-    rgb = np.clip(shade[..., None] * base, 0, 255)
-    rgba = np.concatenate([rgb * alpha[..., None], alpha[..., None]], -1)
-    anchor = origin + (lo + hi) / 2                # box centre at zero rotation
-    return _Sprite(rgba, anchor, pts - (lo + hi) / 2), palette
-
-
-def _occluder_sprite(rng, half_u, half_w):
-    """An opaque kelp-frond-like blob, ``half_u`` x ``half_w`` semi-axes.
-
-    Sprite x is the sweep direction (short axis), y the long axis.
-    """
-    pad = 4
-    w, h = int(2 * half_u) + 2 * pad + 1, int(2 * half_w) + 2 * pad + 1
-    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
-    cx, cy = (w - 1) / 2, (h - 1) / 2
-    u, v = (xx - cx) / half_u, (yy - cy) / half_w
-    # Boundary wobble along the frond; only outward so the core stays solid.
-    wob = 1 + 0.05 * np.abs(np.sin(v * rng.uniform(4, 7) + rng.uniform(0, 6)))
-    # Flat-sided along the sweep (a solid core), tapering toward the tips.
-    r = (np.abs(u / wob) ** 4 + np.abs(v) ** 2.5) ** 0.25
-    alpha = np.clip((1 - r) * min(half_u, half_w) / 1.5 + 0.5, 0, 1).astype(np.float32)
-    base = np.array([(112, 98, 44), (95, 105, 52), (120, 112, 96)][int(rng.integers(3))],
-                    np.float32)
-    veins = 0.85 + 0.15 * np.sin(2 * np.pi * u * rng.uniform(2.5, 4) + 3 * v)
-    tex = 1 + 0.18 * cv2.resize(rng.standard_normal((h // 4 + 2, w // 4 + 2)).astype(np.float32),
-                                (w, h), interpolation=cv2.INTER_CUBIC)
-    rgb = np.clip((veins * tex * (1 - 0.25 * np.abs(u)))[..., None] * base, 0, 255)
-    rgba = np.concatenate([rgb * alpha[..., None], alpha[..., None]], -1)
-    return _Sprite(rgba, (cx, cy))
 
 
 # ----------------------------------------------------------------------------

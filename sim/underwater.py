@@ -244,6 +244,8 @@ def motion_blur(img, v):
 # ----------------------------------------------------------------------------
 
 def _rng(seed, *key):
+    """The generator of stream ``key`` of ``seed`` (also :mod:`sim.scenes`'s):
+    one key, one independent, reproducible stream."""
     return np.random.default_rng([seed, *key])
 
 

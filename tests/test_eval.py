@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 
 from sim import eval as ev
+from sim.eval import registry
 from sim.otb import OtbSequence
-from sim.scenes import Scene, SceneConfig, write_otb
+from sim.scenes import SUITE, Scene, SceneConfig, write_otb
 from sim.underwater import BETA, Underwater, UnderwaterSequence
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
@@ -26,7 +27,6 @@ NANO_DIR = REPO.parent / "shared" / "models" / "nanotrack"
 FRAMES = 30
 TRACKERS = ["mosse4k-hw", "mosse4k-float", "opencv-mosse", "nanotrack"]
 SYNTHETIC = ["easy_haze", "kelp_occlusion"]
-BAD = ["missing", "short_gt", "corrupt", "outside"]
 CHOSEN = f"{ev.DEFAULT_PSR_THRESHOLD:g}"
 
 
@@ -193,13 +193,13 @@ def test_rtl_sequence_names():
                                               "nope"], otb_paths=[CAR4])
     assert [s.name for s in specs] == ["Car4[:40]", "Car4-uw[:5]", "reef_haze[:8]"]
     assert [s.kind for s in specs] == ["otb", "otb-uw", "synthetic"]
-    assert specs[2].max_frames == 8 and specs[2].config == ev.SUITE["reef_haze"]
+    assert specs[2].max_frames == 8 and specs[2].config == SUITE["reef_haze"]
     assert specs[2].expected_frames() == 8
     assert errors == [("nope[:40]", errors[0][1])] and "no sequence 'nope'" in errors[0][1]
     # cut from the whole sequence: the same frames as the evaluated one's
     seq = specs[2].open()
     assert len(seq) == 8 and len(seq.boxes()) == 8
-    assert np.array_equal(seq.boxes(), ev.Scene(ev.SUITE["reef_haze"]).boxes()[:8])
+    assert np.array_equal(seq.boxes(), Scene(SUITE["reef_haze"]).boxes()[:8])
 
 
 # -- the RTL check with a stand-in for the RTL -----------------------------------
@@ -250,7 +250,8 @@ class FakeRtl:
 @pytest.fixture
 def fake_rtl(monkeypatch):
     FakeRtl.closed = []
-    monkeypatch.setattr(ev, "_rtl_class", lambda: FakeRtl)
+    # The builders look the class up in the registry module, so patch it there.
+    monkeypatch.setattr(registry, "_rtl_class", lambda: FakeRtl)
     monkeypatch.setattr(FakeRtl, "fail_init", False)
     monkeypatch.setattr(FakeRtl, "fail_update_at", None)
     return FakeRtl
@@ -300,8 +301,8 @@ def test_rtl_merge_counts_mismatches_and_closes(run, fake_rtl):
     assert "| `mosse4k-rtl` | RTL check only (Car4[:6], kelp_occlusion[:4]): see below |" in doc
     assert "| Car4[:6] | 5 of 5 | 360x240 |" in doc
     # the RTL takes no part in the ranks and plots of the others
-    assert "mosse4k-rtl" not in ev._available(r)
-    assert ev._Facts(r)["rank|mosse4k-hw|all"] == ev._Facts(before)["rank|mosse4k-hw|all"]
+    assert "mosse4k-rtl" not in ev.available_trackers(r)
+    assert ev.Facts(r)["rank|mosse4k-hw|all"] == ev.Facts(before)["rank|mosse4k-hw|all"]
 
 
 def test_rtl_runs_only_on_check_sequences(tmp_path, fake_rtl, capsys):

@@ -1,0 +1,7 @@
+"""``python -m sim.eval``: see :mod:`sim.eval.cli`."""
+
+import sys
+
+from .cli import run
+
+sys.exit(run())

@@ -1,0 +1,242 @@
+"""The tracker registry: :data:`TRACKERS`, the options every build sees and
+the builders (which raise :class:`~sim.eval.adapters.TrackerUnavailable`
+when a tracker cannot run here)."""
+
+import importlib
+import pathlib
+from dataclasses import dataclass
+
+import cv2
+
+from .adapters import ModelAdapter, OpenCvAdapter, TrackerUnavailable
+from .protocol import DEFAULT_NANOTRACK_DIR, DEFAULT_PSR_THRESHOLD, HOLD_SUFFIX, SWEEP_PREFIX
+
+@dataclass(frozen=True)
+class EvalOptions:
+    """Settings every tracker build sees (picklable, sent to the workers).
+
+    Parameters
+    ----------
+    psr_threshold : float
+        Update gate of ``mosse4k-hw``, ``mosse4k-float`` and ``mosse4k-rtl``.
+    nanotrack_dir : str
+        Folder holding NanoTrack's ``backbone.onnx`` and ``head.onnx``.
+    scales : tuple of (name, scale)
+        Per-tracker downscale overrides.
+    cv_threads : int or None
+        ``cv2.setNumThreads`` in the workers (None: OpenCV's default).
+    """
+    psr_threshold: float = DEFAULT_PSR_THRESHOLD
+    nanotrack_dir: str = str(DEFAULT_NANOTRACK_DIR)
+    scales: tuple = ()
+    cv_threads: int = None
+
+    def scale_of(self, name):
+        """Per-axis downscale of tracker ``name`` (a sweep variant takes its base's)."""
+        over = dict(self.scales)
+        if name in over:
+            return over[name]
+        base = name.split("@")[0]
+        return over.get(base, DEFAULT_SCALES.get(base, 1.0))
+
+
+RTL_MISSING = "mosse4k-rtl needs the RTL co-simulation (sim/cosim/rtl_run.py), not built yet"
+
+
+def _rtl_class():
+    """``sim.cosim.rtl_run.RtlTracker``, or :class:`TrackerUnavailable` saying why not."""
+    try:
+        mod = importlib.import_module("sim.cosim.rtl_run")
+    except ModuleNotFoundError as e:
+        if e.name in ("sim.cosim.rtl_run", "sim"):
+            raise TrackerUnavailable(RTL_MISSING) from None
+        raise TrackerUnavailable(f"mosse4k-rtl: sim/cosim/rtl_run.py does not import: {e}") from None
+    except Exception as e:      # a broken module is as unusable as a missing one
+        raise TrackerUnavailable(f"mosse4k-rtl: sim/cosim/rtl_run.py does not import: "
+                                 f"{type(e).__name__}: {e}") from None
+    cls = getattr(mod, "RtlTracker", None)
+    if cls is None:
+        raise TrackerUnavailable(f"{RTL_MISSING} (sim/cosim/rtl_run.py has no RtlTracker class)")
+    try:
+        from rtl.flow.simulators import have_simulator
+        have = have_simulator("verilator")
+    except Exception as e:
+        raise TrackerUnavailable(f"mosse4k-rtl: the cocotb harness does not import: "
+                                 f"{type(e).__name__}: {e}") from None
+    if not have:
+        raise TrackerUnavailable("mosse4k-rtl: Verilator is not installed (the `verilator` "
+                                 "package of pyproject.toml)")
+    return cls
+
+
+def _nanotrack_files(opts):
+    """NanoTrack's two ONNX files, or :class:`TrackerUnavailable` naming the missing ones."""
+    d = pathlib.Path(opts.nanotrack_dir)
+    files = {"backbone": d / "backbone.onnx", "neckhead": d / "head.onnx"}
+    missing = [str(p) for p in files.values() if not p.is_file()]
+    if missing:
+        raise TrackerUnavailable(
+            f"nanotrack: missing weights {', '.join(missing)} (NanoTrack v2 ONNX files; "
+            f"pass --nanotrack-dir DIR holding backbone.onnx and head.onnx)")
+    return files
+
+
+def _check_none(opts):
+    return None
+
+
+def _build_fixed(name, opts, threshold, hold=False):
+    from ..model import FixedTracker
+    return ModelAdapter(name, FixedTracker(psr_threshold=threshold), psr_scale=1 / 65536,
+                        scale=opts.scale_of(name), hold=hold)
+
+
+def _build_float(name, opts):
+    from sw_ps.float_tracker import FloatTracker
+    return ModelAdapter(name, FloatTracker(psr_threshold=opts.psr_threshold), psr_scale=1.0,
+                        scale=opts.scale_of(name))
+
+
+def _build_rtl(name, opts):
+    cls = _rtl_class()
+    # Expected interface: FixedTracker's (init(frame, box), update(frame) ->
+    # (ok, box), .last.psr in Q16.16, .last.updated, .last.cycles) and close().
+    ad = ModelAdapter(name, cls(psr_threshold=opts.psr_threshold), psr_scale=1 / 65536,
+                      scale=opts.scale_of(name))
+    # A failed frame (a timeout, the simulator gone) leaves the co-simulation
+    # out of step: waiting up to the timeout on every later frame is no use.
+    ad.fatal_errors = True
+    return ad
+
+
+def _build_nanotrack(name, opts):
+    files = _nanotrack_files(opts)
+
+    def create():
+        p = cv2.TrackerNano_Params()
+        p.backbone = str(files["backbone"])
+        p.neckhead = str(files["neckhead"])
+        return cv2.TrackerNano_create(p)
+    return OpenCvAdapter(name, create, scale=opts.scale_of(name))
+
+
+def _opencv(create, fixed_size=False):
+    def build(name, opts):
+        return OpenCvAdapter(name, create, scale=opts.scale_of(name), fixed_size=fixed_size)
+    return build
+
+
+@dataclass(frozen=True)
+class TrackerSpec:
+    """A registered tracker.
+
+    Parameters
+    ----------
+    name : str
+        The CLI and results.json name.
+    family : str
+    description : str
+    build : callable
+        ``build(name, options) -> TrackerAdapter``; raises
+        :class:`TrackerUnavailable` when it cannot be built here.
+    check : callable
+        ``check(options)``: cheap availability test (raises
+        :class:`TrackerUnavailable`), run once before the evaluation.
+    hardware : bool
+        Runs in the PL (reports :data:`HW_FPS`).
+    default : bool
+        Part of the default ``--trackers`` set.
+    """
+    name: str
+    family: str
+    description: str
+    build: object
+    check: object = _check_none
+    hardware: bool = False
+    default: bool = True
+
+
+TRACKERS = {s.name: s for s in (
+    TrackerSpec("mosse4k-hw", "ours", "bit-exact model of the PL tracker (sim.model."
+                "FixedTracker), PSR update gate on",
+                lambda n, o: _build_fixed(n, o, o.psr_threshold), hardware=True),
+    TrackerSpec("mosse4k-hw-nogate", "ours", "bit-exact model, gate off (threshold 0)",
+                lambda n, o: _build_fixed(n, o, 0.0), hardware=True),
+    TrackerSpec("mosse4k-float", "ours", "float64 reference (sw_ps.float_tracker."
+                "FloatTracker), same gate", _build_float),
+    TrackerSpec("mosse4k-rtl", "ours", "the emitted Verilog of the whole design under "
+                "Verilator through the system test bench (sim.cosim.rtl_run.RtlTracker), same "
+                "gate; only on the RTL check sequences", _build_rtl,
+                check=lambda o: _rtl_class(), hardware=True),
+    TrackerSpec("opencv-mosse", "correlation filter", "OpenCV legacy MOSSE",
+                _opencv(lambda: cv2.legacy.TrackerMOSSE_create(), fixed_size=True)),
+    TrackerSpec("opencv-kcf", "correlation filter", "OpenCV KCF (default parameters)",
+                _opencv(lambda: cv2.TrackerKCF_create())),
+    TrackerSpec("opencv-csrt", "correlation filter", "OpenCV CSRT (DCF with channel and "
+                "spatial reliability)", _opencv(lambda: cv2.TrackerCSRT_create())),
+    TrackerSpec("opencv-mil", "other", "OpenCV MIL (online boosting, multiple instance "
+                "learning)", _opencv(lambda: cv2.TrackerMIL_create())),
+    TrackerSpec("nanotrack", "siamese", "NanoTrack v2 (OpenCV TrackerNano, ONNX)",
+                _build_nanotrack, check=_nanotrack_files),
+)}
+
+#: Per-axis downscale each tracker runs at by default (absent = 1). Empty:
+#: every tracker sees the native resolution. Measured here (2 cores, one
+#: OpenCV thread per job; ``python -m sim.eval --synthetic reef_haze
+#: kelp_occlusion school_distractors shaky_cam --frames 60 --trackers
+#: opencv-mosse opencv-kcf opencv-csrt opencv-mil nanotrack [--scale
+#: NAME=0.5 ...]``): at 4K the slowest peers run at 2.4 fps (MIL) and 7.5
+#: fps (CSRT), so the whole suite still takes minutes; at 1/2 per axis MIL
+#: gains speed (8 fps) but its AUC falls from 0.73 to 0.41, KCF's from 0.81
+#: to 0.54, OpenCV MOSSE's from 0.63 to 0.12, CSRT gets no faster and
+#: NanoTrack does not change: the ~45x26 px targets become too small for
+#: their features. Downscaling would penalise them for our choice rather
+#: than for their algorithm. ``--scale NAME=F`` is there for bigger suites.
+DEFAULT_SCALES = {}
+
+
+def build_tracker(name, opts=None):
+    """A fresh :class:`TrackerAdapter` for a registered name (or a sweep
+    variant ``mosse4k-hw@psr=T``).
+
+    Raises
+    ------
+    KeyError
+        Unknown name.
+    TrackerUnavailable
+        The tracker cannot be built here.
+    """
+    opts = opts or EvalOptions()
+    if name.startswith(SWEEP_PREFIX):
+        t, hold = _parse_sweep_name(name)
+        return _build_fixed(name, opts, t, hold)
+    if name not in TRACKERS:
+        raise KeyError(f"unknown tracker {name!r}; known: {', '.join(TRACKERS)}")
+    return TRACKERS[name].build(name, opts)
+
+
+def check_tracker(name, opts):
+    """None if ``name`` can run here, else the reason (a string)."""
+    if name.startswith(SWEEP_PREFIX):
+        return None
+    try:
+        TRACKERS[name].check(opts)
+    except TrackerUnavailable as e:
+        return str(e)
+    return None
+
+
+def sweep_name(threshold, hold=False):
+    """The tracker name of a sweep run: ``mosse4k-hw@psr=T[+hold]``."""
+    return f"{SWEEP_PREFIX}{threshold:g}{HOLD_SUFFIX if hold else ''}"
+
+
+def _parse_sweep_name(name):
+    """``mosse4k-hw@psr=T[+hold]`` -> ``(T, hold)``."""
+    rest = name[len(SWEEP_PREFIX):]
+    hold = rest.endswith(HOLD_SUFFIX)
+    return float(rest[:-len(HOLD_SUFFIX)] if hold else rest), hold
+
+
+# ----------------------------------------------------------------------------
+# sequences
