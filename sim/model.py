@@ -12,6 +12,10 @@ Per frame, with ``(cx, cy)`` the position the front end took for the frame
 5. with ``update`` and ``psr >= psr_threshold`` (a threshold of 0 always
    passes): the window at the new position is preprocessed and transformed,
    A and B are updated by shifts and ``Hc = A / (B + reg)`` is recomputed.
+
+The FFTs, the correlation product, the update and the division run either in
+the numpy models or in their compiled copy, ``sim.kernel`` (bit-exact with
+them, and several times faster); ``FixedTracker.model_path`` says which.
 """
 
 from dataclasses import dataclass, field
@@ -27,6 +31,7 @@ from rtl.preproc_model import hann_table, log_lut, preprocess
 from rtl.stream.grey_model import check_weights, grey_model
 from rtl.stream.window_model import clamp_position, extract_window
 from rtl.update_model import divide_model, update_model
+from sim import kernel as ckernel
 from sw_ps.init import InitConfig, init_filter, quantise_ab
 from sw_ps.frames import box_at, box_centre, check_box, check_frame
 
@@ -62,6 +67,37 @@ class StepResult:
         return self.psr / 65536.0
 
 
+class _Coef:
+    """A, B or Hc of a :class:`FixedTracker`, read as the Python models hold
+    them: object arrays of Python ints.
+
+    The kernel path stores the int64 arrays it computes and converts one on
+    its first read after a change only: a conversion costs about a tenth of a
+    kernel step, and a step reads none of them. What is read there is a copy:
+    assign a new array rather than modifying one in place.
+    """
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        if self.name not in obj._coef:
+            raise AttributeError(f"{self.name} is set by init() or load_coefficients()")
+        if obj.model_path == "kernel":
+            if self.name not in obj._coef_obj:
+                obj._coef_obj[self.name] = obj._coef[self.name].astype(object)
+            return obj._coef_obj[self.name]
+        return obj._coef[self.name]
+
+    def __set__(self, obj, value):
+        if obj.model_path == "kernel":
+            value = ckernel.as_int64(value, self.name)
+        obj._coef[self.name] = value
+        obj._coef_obj.pop(self.name, None)
+
+
 class FixedTracker:
     """The hardware's tracker, bit for bit.
 
@@ -76,12 +112,29 @@ class FixedTracker:
         The grey register; defaults to ``params.grey_weights``.
     track, update : bool
         The control flags.
+    kernel : bool or None
+        Run the FFTs, F*Hc, the update and the division in the compiled
+        kernel (``sim.kernel``): None uses it if it builds, True requires it
+        (RuntimeError if it does not), False keeps the numpy models.
+
+    Attributes
+    ----------
+    model_path : str
+        ``"kernel"`` or ``"python"``: the path taken (if None fell back to
+        Python, ``sim.kernel.why_unavailable()`` says why).
     """
 
     name = "mosse4k-hw"
+    a_re, a_im, b, h_re, h_im = _Coef(), _Coef(), _Coef(), _Coef(), _Coef()
 
     def __init__(self, params=None, *, psr_threshold=0.0, init_config=None,
-                 grey_weights=None, track=True, update=True):
+                 grey_weights=None, track=True, update=True, kernel=None):
+        if not (kernel is None or isinstance(kernel, bool)):
+            raise TypeError(f"kernel must be None, True or False, got {kernel!r}")
+        if kernel and not ckernel.available():
+            raise RuntimeError(f"kernel=True but {ckernel.why_unavailable()}")
+        self.model_path = "kernel" if kernel is not False and ckernel.available() else "python"
+        self._coef, self._coef_obj = {}, {}
         self.params = params or FixedParams()
         if not isinstance(self.params, FixedParams):
             raise TypeError(f"params must be FixedParams, got {type(self.params).__name__}")
@@ -120,7 +173,35 @@ class FixedTracker:
         self.a_re = np.array(a_re, dtype=object)
         self.a_im = np.array(a_im, dtype=object)
         self.b = np.array(b, dtype=object)
-        self.h_re, self.h_im, div0 = divide_model(self.a_re, self.a_im, self.b, self.params)
+        self._divide()
+
+    # -- the four functions, by the path taken ---------------------------------
+
+    def _fft2d(self, re, im, inverse=False):
+        if self.model_path == "kernel":
+            return ckernel.fft2d(re, im, self.params, inverse)
+        return fft2d(re, im, self.params, inverse=inverse)
+
+    def _cmul(self, fr, fi):
+        if self.model_path == "kernel":
+            c = self._coef  # int64, as the kernel computed them
+            return ckernel.cmul(fr, fi, c["h_re"], c["h_im"], self.params)
+        return cmul_model(fr, fi, self.h_re, self.h_im, self.params)
+
+    def _update(self, fr, fi):
+        """A and B from the new window's half-plane spectrum."""
+        p, hw = self.params, self.params.half_w
+        c = self._coef
+        fn = ckernel.update if self.model_path == "kernel" else update_model
+        self.a_re, self.a_im, self.b, sat = fn(c["a_re"], c["a_im"], c["b"],
+                                               fr[:, :hw], fi[:, :hw], self._g, p)
+        self.flags.coef_saturated |= sat
+
+    def _divide(self):
+        """Hc = A / (B + reg)."""
+        c = self._coef
+        fn = ckernel.divide if self.model_path == "kernel" else divide_model
+        self.h_re, self.h_im, div0 = fn(c["a_re"], c["a_im"], c["b"], self.params)
         self.flags.div_by_zero |= div0
 
     def init(self, frame, box):
@@ -149,16 +230,16 @@ class FixedTracker:
     def _spectrum(self, frame, cx, cy):
         x, st = preprocess(self._window(frame, cx, cy), self.params, self._lut, self._hann)
         self.flags.pre_overflow |= st["overflow"]
-        fr, fi, over = fft2d(x, np.zeros_like(x), self.params)
+        fr, fi, over = self._fft2d(x, np.zeros_like(x))
         self.flags.fft_overflow |= over
         return fr, fi
 
     def response(self, frame, cx, cy):
         """Correlation response (int64, real part of the IFFT) at a position."""
         fr, fi = self._spectrum(frame, cx, cy)
-        pr, pi, over = cmul_model(fr, fi, self.h_re, self.h_im, self.params)
+        pr, pi, over = self._cmul(fr, fi)
         self.flags.cmul_overflow |= over
-        rr, _, over = fft2d(pr, pi, self.params, inverse=True)
+        rr, _, over = self._fft2d(pr, pi, inverse=True)
         self.flags.fft_overflow |= over
         return rr
 
@@ -179,12 +260,8 @@ class FixedTracker:
         updated = False
         if self.do_update and psr >= self.psr_threshold_q:
             fr, fi = self._spectrum(frame, cx, cy)
-            hw = p.half_w
-            self.a_re, self.a_im, self.b, sat = update_model(
-                self.a_re, self.a_im, self.b, fr[:, :hw], fi[:, :hw], self._g, p)
-            self.flags.coef_saturated |= sat
-            self.h_re, self.h_im, div0 = divide_model(self.a_re, self.a_im, self.b, p)
-            self.flags.div_by_zero |= div0
+            self._update(fr, fi)
+            self._divide()
             updated = True
         self.pos = (cx, cy)
         self.frame_size = (fw, fh)
