@@ -8,10 +8,7 @@ from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
 
-__all__ = ["pauses", "FftTB", "PATTERNS"]
-
-#: Names of the idle / back-pressure patterns the regressions sweep.
-PATTERNS = ("none", "random", "bursty", "alternate")
+__all__ = ["pauses", "FftTB"]
 
 
 def pauses(kind, prng, *, p=0.35, bursty=(13, 7)):

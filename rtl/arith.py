@@ -3,9 +3,9 @@ Amaranth expressions, bit-exact with the numpy functions of the same name."""
 
 from amaranth.hdl import Mux, Signal, Value, signed
 
-from .spec.fixed import ROUNDING_MODES
+from .spec.fixed import ROUNDING_MODES, sat_bounds
 
-__all__ = ["round_shift", "saturate", "sat_limits"]
+__all__ = ["round_shift", "saturate"]
 
 
 def round_shift(x, s, mode):
@@ -30,10 +30,6 @@ def round_shift(x, s, mode):
     return q - (tie & q[0])
 
 
-def sat_limits(width):
-    return -(1 << (width - 1)), (1 << (width - 1)) - 1
-
-
 def saturate(m, x, width, name=None):
     """Clamp signed ``x`` to ``width`` bits.
 
@@ -45,7 +41,7 @@ def saturate(m, x, width, name=None):
     -------
     (value, overflow) : (Signal signed(width), Signal 1-bit), combinational.
     """
-    lo, hi = sat_limits(width)
+    lo, hi = sat_bounds(width)
     x = Value.cast(x)
     out = Signal(signed(width), name=(name + "_sat") if name else None)
     over = Signal(name=(name + "_ovf") if name else None)

@@ -94,9 +94,8 @@ class PeakPsr(wiring.Component):
         sq_first = Signal()
         sq_last = Signal()
         m.d.sync += [sq.eq(r * r), sq_v.eq(0)]
-        st = Signal(range(16))
-        STREAM, EXCL, M1, M2, M3, SQRT, DIV, FIN = range(8)
-        m.d.comb += self.i.ready.eq(st == STREAM)
+        streaming = Signal()   # the sequencer is in STREAM: the response may flow
+        m.d.comb += self.i.ready.eq(streaming)
         with m.If(self.i.valid & self.i.ready):
             first = self.i.payload.first
             m.d.sync += [sq_v.eq(1), sq_first.eq(first), sq_last.eq(self.i.payload.last),
@@ -140,13 +139,13 @@ class PeakPsr(wiring.Component):
         prod2 = Signal(signed(len(mul.p)))
         dval = Signal(self._dw)
         go = Signal()
-        m.d.comb += self.busy.eq(st != STREAM)
         m.d.sync += self.done.eq(0)   # a pulse, with the results it announces
-        with m.Switch(st):
-            with m.Case(STREAM):
+        with m.FSM() as fsm:
+            with m.State("STREAM"):
                 with m.If(sq_v & sq_last):
-                    m.d.sync += [st.eq(EXCL), ex_i.eq(0), ex_j.eq(0), e1.eq(0), e2.eq(0)]
-            with m.Case(EXCL):
+                    m.d.sync += [ex_i.eq(0), ex_j.eq(0), e1.eq(0), e2.eq(0)]
+                    m.next = "EXCLUDE"
+            with m.State("EXCLUDE"):
                 with m.If(~((ex_j == e) & (ex_i == 0))):
                     m.d.comb += ex_issue.eq(1)
                     with m.If(ex_i == e - 1):
@@ -154,38 +153,43 @@ class PeakPsr(wiring.Component):
                     with m.Else():
                         m.d.sync += ex_i.eq(ex_i + 1)
                 with m.If(exsq_v & exsq_last):
-                    m.d.sync += [st.eq(M1), go.eq(1)]
-            with m.Case(M1):   # n * peak
+                    m.d.sync += go.eq(1)
+                    m.next = "MUL_PEAK"
+            with m.State("MUL_PEAK"):   # n * peak
                 with m.If(go):
                     m.d.comb += [mul.start.eq(1), mul.a.eq(n_side), mul.b.eq(best)]
                     m.d.sync += [go.eq(0), t1.eq(s1 - e1), t2.eq(s2 - e2)]
                 with m.If(mul.done):
-                    m.d.sync += [num.eq(mul.p - t1), st.eq(M2), go.eq(1)]
-            with m.Case(M2):   # n * T2
+                    m.d.sync += [num.eq(mul.p - t1), go.eq(1)]
+                    m.next = "MUL_T2"
+            with m.State("MUL_T2"):     # n * T2
                 with m.If(go):
                     m.d.comb += [mul.start.eq(1), mul.a.eq(n_side), mul.b.eq(t2)]
                     m.d.sync += go.eq(0)
                 with m.If(mul.done):
-                    m.d.sync += [prod2.eq(mul.p), st.eq(M3), go.eq(1)]
-            with m.Case(M3):   # T1 * T1
+                    m.d.sync += [prod2.eq(mul.p), go.eq(1)]
+                    m.next = "MUL_T1_T1"
+            with m.State("MUL_T1_T1"):  # T1 * T1
                 with m.If(go):
                     m.d.comb += [mul.start.eq(1), mul.a.eq(t1), mul.b.eq(t1)]
                     m.d.sync += go.eq(0)
                 with m.If(mul.done):
-                    m.d.sync += [dval.eq(prod2 - mul.p), st.eq(SQRT), go.eq(1)]
-            with m.Case(SQRT):
+                    m.d.sync += [dval.eq(prod2 - mul.p), go.eq(1)]
+                    m.next = "SQRT"
+            with m.State("SQRT"):
                 with m.If(go):
                     m.d.comb += [sqrt.start.eq(1), sqrt.v.eq(dval)]
                     m.d.sync += go.eq(0)
                 with m.If(sqrt.done):
-                    m.d.sync += [st.eq(DIV), go.eq(1)]
-            with m.Case(DIV):
+                    m.d.sync += go.eq(1)
+                    m.next = "DIV"
+            with m.State("DIV"):
                 with m.If(go):
                     m.d.comb += [div.start.eq(1), div.n.eq(num << p.psr_frac), div.d.eq(sqrt.r)]
                     m.d.sync += go.eq(0)
                 with m.If(div.done):
-                    m.d.sync += st.eq(FIN)
-            with m.Case(FIN):
+                    m.next = "FINISH"
+            with m.State("FINISH"):
                 top = (1 << p.psr_width) - 1
                 m.d.sync += [
                     self.psr.eq(Mux(num <= 0, 0, Mux(dval == 0, top, div.q))),
@@ -193,7 +197,8 @@ class PeakPsr(wiring.Component):
                     self.px.eq(bx), self.py.eq(by),
                     self.dx.eq(Mux(bx >= W // 2, bx - W, bx)),
                     self.dy.eq(Mux(by >= H // 2, by - H, by)),
-                    st.eq(STREAM),
                     self.done.eq(1),
                 ]
+                m.next = "STREAM"
+        m.d.comb += [streaming.eq(fsm.ongoing("STREAM")), self.busy.eq(~streaming)]
         return m

@@ -107,8 +107,9 @@ class Preprocessor(wiring.Component):
         lut_rd = lut.read_port()
         hann_rd = hann.read_port()
 
-        st_stats, st_mul, st_sqrt, st_div, st_out = range(5)
-        state = Signal(range(5))
+        # which pass the sequencer (below) is in
+        in_stats = Signal()
+        in_out = Signal()
         s1 = Signal(self._s1w)
         s2 = Signal(self._s2w)
         mean = Signal(lw)
@@ -123,10 +124,10 @@ class Preprocessor(wiring.Component):
         accept = Signal()
         stats_in = Signal()   # pass 1 has taken its last pixel; pass 2 waits
         m.d.comb += [
-            self.i.ready.eq(en & (((state == st_stats) & ~stats_in) | (state == st_out))),
+            self.i.ready.eq(en & ((in_stats & ~stats_in) | in_out)),
             accept.eq(self.i.valid & self.i.ready),
         ]
-        with m.If(accept & self.i.payload.last & (state == st_stats)):
+        with m.If(accept & self.i.payload.last & in_stats):
             m.d.sync += stats_in.eq(1)
         # pixel index within the window (raster), for the Hanning address
         idx = Signal(range(n))
@@ -148,7 +149,7 @@ class Preprocessor(wiring.Component):
         out1 = Signal()
         f1 = Signal(2)
         with m.If(en):
-            m.d.sync += [v1.eq(accept), out1.eq(state == st_out),
+            m.d.sync += [v1.eq(accept), out1.eq(in_out),
                          f1.eq(Cat(self.i.payload.first, self.i.payload.last))]
         L = lut_rd.data
         stat1 = v1 & ~out1
@@ -192,33 +193,37 @@ class Preprocessor(wiring.Component):
 
         # -- statistics arithmetic after pass 1 ---------------------------------
         go = Signal()
-        with m.Switch(state):
-            with m.Case(st_stats):
+        with m.FSM() as fsm:
+            with m.State("STATS"):
                 # the last term reaches S2 at this edge: start on the next clock
                 with m.If(stat2 & en & f2s[1]):
                     m.d.sync += go.eq(1)
                 with m.If(go):
                     m.d.comb += [mul.start.eq(1), mul.a.eq(s1), mul.b.eq(s1)]
-                    m.d.sync += [go.eq(0), stats_in.eq(0), state.eq(st_mul),
+                    m.d.sync += [go.eq(0), stats_in.eq(0),
                                  mean.eq((s1 + (n // 2)) >> self._n_bits)]
-            with m.Case(st_mul):
+                    m.next = "MUL"
+            with m.State("MUL"):
                 with m.If(mul.done):
-                    m.d.sync += [v.eq((s2 << self._n_bits) - mul.p), state.eq(st_sqrt), go.eq(1)]
-            with m.Case(st_sqrt):
+                    m.d.sync += [v.eq((s2 << self._n_bits) - mul.p), go.eq(1)]
+                    m.next = "SQRT"
+            with m.State("SQRT"):
                 with m.If(go):
                     m.d.comb += [sqrt.start.eq(1), sqrt.v.eq(v)]
                     m.d.sync += go.eq(0)
                 with m.If(sqrt.done):
-                    m.d.sync += [r.eq(sqrt.r), state.eq(st_div), go.eq(1)]
-            with m.Case(st_div):
+                    m.d.sync += [r.eq(sqrt.r), go.eq(1)]
+                    m.next = "DIV"
+            with m.State("DIV"):
                 with m.If(go):
                     m.d.comb += [div.start.eq(1), div.n.eq(n << p.inv_frac), div.d.eq(r)]
                     m.d.sync += go.eq(0)
                 with m.If(div.done):
                     flat = r < n
-                    m.d.sync += [inv.eq(Mux(flat, 0, div.q)), self.flat.eq(flat),
-                                 state.eq(st_out)]
-            with m.Case(st_out):
+                    m.d.sync += [inv.eq(Mux(flat, 0, div.q)), self.flat.eq(flat)]
+                    m.next = "OUT"
+            with m.State("OUT"):
                 with m.If(accept & self.i.payload.last):
-                    m.d.sync += state.eq(st_stats)
+                    m.next = "STATS"
+        m.d.comb += [in_stats.eq(fsm.ongoing("STATS")), in_out.eq(fsm.ongoing("OUT"))]
         return m

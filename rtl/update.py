@@ -5,14 +5,17 @@ Update pass (``start_update``): the spectrum ``F`` of the window at the new
 position streams in raster order; for every half-plane sample (``u <= W/2``)
 the unit reads A and B, forms ``G*conj(F)`` and ``|F|^2`` on one multiplier
 (four products in turn; G from the Gauss ROM, one quadrant with folded
-addresses), writes ``A' = A - A/8 + TA/8`` and ``B' = B - B/8 + TB/8`` (shifts
-only) back, and divides both parts of ``A'`` by ``B' + reg`` on two
-sequential dividers (63 quotient bits each, in parallel); the other samples
-are dropped. Derive pass (``start_derive``): the same division for every
-entry from the A and B in the store (after the PS wrote them).
+addresses), writes ``A' = A - (A >> eta_shift) + (TA >> eta_shift)`` and the
+same for B (``eta = 2**-eta_shift``: shifts only) back, and divides both parts
+of ``A'`` by ``B' + reg`` on two sequential dividers (``h_width - 1``
+quotient bits each, in parallel); the other samples are dropped. Derive pass
+(``start_derive``): the same division for every entry from the A and B in the
+store (after the PS wrote them).
 
-One entry costs ``cycles_per_entry`` clocks; a 64x64 update is about
-2112 x 74 = 156 k clocks, the largest item of the frame budget.
+One entry costs about ``cycles_per_entry`` clocks, most of them the
+dividers' ``h_width`` clocks; with the default parameters (64x64 window,
+64-bit H) an update is about 2112 x 74 = 156 k clocks, the largest item of
+the frame budget.
 """
 
 from amaranth import Module, Mux, Signal, signed
@@ -129,18 +132,17 @@ class UpdateUnit(wiring.Component):
         ui, o2 = saturate(m, a_im - (a_im >> e) + (ta_i >> e), cw, name="ai")
         ub, o3 = saturate(m, b - (b >> e) + (tb >> e), cw, name="b")
 
-        st = Signal(range(16))
         # the spectrum is counted from the update's own start, in order
         mark_unused(m, "i_framing", self.i.payload.first, self.i.payload.inverse)
-        IDLE, WAIT_F, READ, LATCH, P1, P2, P3, P4, UPD, DIVS, WAITD, WRITEH = range(12)
-        m.d.comb += self.busy.eq(st != IDLE)
-        with m.Switch(st):
-            with m.Case(IDLE):
+        with m.FSM() as fsm:
+            with m.State("IDLE"):
                 with m.If(self.start_update):
-                    m.d.sync += [st.eq(WAIT_F), mode_derive.eq(0), k.eq(0), u.eq(0), v.eq(0)]
+                    m.d.sync += [mode_derive.eq(0), k.eq(0), u.eq(0), v.eq(0)]
+                    m.next = "WAIT_F"
                 with m.Elif(self.start_derive):
-                    m.d.sync += [st.eq(READ), mode_derive.eq(1), k.eq(0), u.eq(0), v.eq(0)]
-            with m.Case(WAIT_F):
+                    m.d.sync += [mode_derive.eq(1), k.eq(0), u.eq(0), v.eq(0)]
+                    m.next = "READ"
+            with m.State("WAIT_F"):
                 m.d.comb += self.i.ready.eq(1)
                 with m.If(self.i.valid):
                     take = u <= W // 2
@@ -151,47 +153,53 @@ class UpdateUnit(wiring.Component):
                     with m.Else():
                         m.d.sync += u.eq(u + 1)
                     with m.If(take):
-                        m.d.sync += st.eq(READ)
+                        m.next = "READ"
                     with m.Elif(self.i.payload.last):
-                        m.d.sync += st.eq(IDLE)
                         m.d.comb += self.done.eq(1)
-            with m.Case(READ):   # entry k and its G are addressed; data next clock
-                m.d.sync += st.eq(LATCH)
-            with m.Case(LATCH):
+                        m.next = "IDLE"
+            with m.State("READ"):   # entry k and its G are addressed; data next clock
+                m.next = "LATCH"
+            with m.State("LATCH"):
                 m.d.sync += [a_re.eq(self.rd_a_re), a_im.eq(self.rd_a_im), b.eq(self.rd_b),
                              g.eq(g_rd.data)]
-                m.d.sync += st.eq(Mux(mode_derive, DIVS, P1))
                 with m.If(mode_derive):
                     m.d.sync += [na_re.eq(self.rd_a_re), na_im.eq(self.rd_a_im), nb.eq(self.rd_b)]
-            with m.Case(P1):   # G * Fr
+                    m.next = "DIV_START"
+                with m.Else():
+                    m.next = "MUL_G_FR"
+            with m.State("MUL_G_FR"):
                 m.d.comb += [ma.eq(g), mb.eq(fr)]
-                m.d.sync += st.eq(P2)
-            with m.Case(P2):   # G * Fi
+                m.next = "MUL_G_FI"
+            with m.State("MUL_G_FI"):
                 m.d.comb += [ma.eq(g), mb.eq(fi)]
-                m.d.sync += [p_gr.eq(prod), st.eq(P3)]
-            with m.Case(P3):   # Fr * Fr
+                m.d.sync += p_gr.eq(prod)
+                m.next = "MUL_FR_FR"
+            with m.State("MUL_FR_FR"):
                 m.d.comb += [ma.eq(fr), mb.eq(fr)]
-                m.d.sync += [p_gi.eq(prod), st.eq(P4)]
-            with m.Case(P4):   # Fi * Fi
+                m.d.sync += p_gi.eq(prod)
+                m.next = "MUL_FI_FI"
+            with m.State("MUL_FI_FI"):
                 m.d.comb += [ma.eq(fi), mb.eq(fi)]
-                m.d.sync += [p_rr.eq(prod), st.eq(UPD)]
-            with m.Case(UPD):  # prod = Fi*Fi: write A', B'
+                m.d.sync += p_rr.eq(prod)
+                m.next = "WRITE_AB"
+            with m.State("WRITE_AB"):  # prod = Fi*Fi: write A', B'
                 m.d.comb += [self.wd_a_re.eq(ur), self.wd_a_im.eq(ui), self.wd_b.eq(ub),
                              self.we_ab.eq(1), self.coef_saturated.eq(o1 | o2 | o3)]
-                m.d.sync += [na_re.eq(ur), na_im.eq(ui), nb.eq(ub), st.eq(DIVS)]
-            with m.Case(DIVS):
+                m.d.sync += [na_re.eq(ur), na_im.eq(ui), nb.eq(ub)]
+                m.next = "DIV_START"
+            with m.State("DIV_START"):
                 d = Signal(signed(cw + 2))
                 m.d.comb += d.eq(nb + p.reg_q)
                 abs_re = Mux(na_re < 0, -na_re, na_re)
                 abs_im = Mux(na_im < 0, -na_im, na_im)
                 m.d.comb += [dr.start.eq(1), dr.n.eq(abs_re << p.h_frac), dr.d.eq(d),
                              di.start.eq(1), di.n.eq(abs_im << p.h_frac), di.d.eq(d)]
-                m.d.sync += [dpos.eq(d > 0), sign_re.eq(na_re < 0), sign_im.eq(na_im < 0),
-                             st.eq(WAITD)]
-            with m.Case(WAITD):
+                m.d.sync += [dpos.eq(d > 0), sign_re.eq(na_re < 0), sign_im.eq(na_im < 0)]
+                m.next = "WAIT_DIV"
+            with m.State("WAIT_DIV"):
                 with m.If(dr.done):
-                    m.d.sync += st.eq(WRITEH)
-            with m.Case(WRITEH):
+                    m.next = "WRITE_H"
+            with m.State("WRITE_H"):
                 qr = Mux(sign_re, -dr.q, dr.q)
                 qi = Mux(sign_im, -di.q, di.q)
                 m.d.comb += [self.wd_h_re.eq(Mux(dpos, qr, 0)), self.wd_h_im.eq(Mux(dpos, qi, 0)),
@@ -200,14 +208,15 @@ class UpdateUnit(wiring.Component):
                 m.d.sync += k.eq(Mux(last_entry, 0, k + 1))
                 with m.If(mode_derive):
                     with m.If(last_entry):
-                        m.d.sync += st.eq(IDLE)
                         m.d.comb += self.done.eq(1)
+                        m.next = "IDLE"
                     with m.Else():
-                        m.d.sync += st.eq(READ)
+                        m.next = "READ"
                 with m.Else():
                     with m.If(last_in):
-                        m.d.sync += st.eq(IDLE)
                         m.d.comb += self.done.eq(1)
+                        m.next = "IDLE"
                     with m.Else():
-                        m.d.sync += st.eq(WAIT_F)
+                        m.next = "WAIT_F"
+        m.d.comb += self.busy.eq(~fsm.ongoing("IDLE"))
         return m

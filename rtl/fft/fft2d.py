@@ -161,12 +161,12 @@ class FFT2D(wiring.Component):
         in_active = Signal()               # an input block has started
         in_inverse = Signal()
         out_idx = Signal(range(n + 1))     # samples read by the OUT pass so far
-        # main memory state
-        st_idle, st_rows, st_cols, st_cdrain, st_out = range(5)
-        state = Signal(range(5))
+        # where the main state machine (below) is
+        idle = Signal()
+        col_feed = Signal()      # COLS: the column core reads from the memory
+        out_reading = Signal()   # OUT: the output stream reads from the memory
         rows_written = Signal(range(n + 1))
         rows_done = Signal()
-        out_reading = state == st_out
 
         # A block may start in IDLE, or during OUT when no complete block is
         # already waiting for its COLS pass; a started block continues. During
@@ -175,10 +175,10 @@ class FFT2D(wiring.Component):
         pending = Signal()
         may_take = Signal()
         interlock_ok = (~out_reading) | (in_idx < out_idx) | (out_idx == n)
-        start_ok = (state == st_idle) | (out_reading & ~pending)
+        start_ok = idle | (out_reading & ~pending)
         m.d.comb += may_take.eq((in_active | start_ok) & interlock_ok)
         core_in_from_input = Signal()
-        m.d.comb += core_in_from_input.eq(~shared | (state != st_cols))
+        m.d.comb += core_in_from_input.eq(~shared | ~col_feed)
         take = Signal()
         col_i = Signal(range(W))
         m.d.comb += [
@@ -278,7 +278,6 @@ class FFT2D(wiring.Component):
         fr_im = rd_fifo.r_data[w:2 * w]
         fr_first = rd_fifo.r_data[2 * w]
         fr_last = rd_fifo.r_data[2 * w + 1]
-        col_feed = state == st_cols
         with m.If(col_feed):
             m.d.comb += [
                 cc.i.valid.eq(rd_fifo.r_rdy),
@@ -309,15 +308,16 @@ class FFT2D(wiring.Component):
             with m.If(rows_written == n - 1):
                 m.d.sync += [rows_written.eq(0), rows_done.eq(1)]
 
-        with m.Switch(state):
-            with m.Case(st_idle):
+        with m.FSM() as fsm:
+            with m.State("IDLE"):
                 with m.If(take | in_active | pending):
-                    m.d.sync += state.eq(st_rows)
-            with m.Case(st_rows):
+                    m.next = "ROWS"
+            with m.State("ROWS"):
                 with m.If(rows_done):
-                    m.d.sync += [state.eq(st_cols), rows_done.eq(0), pending.eq(0), cf_idx.eq(0),
+                    m.d.sync += [rows_done.eq(0), pending.eq(0), cf_idx.eq(0),
                                  cf_row.eq(0), cf_col.eq(0), block_inverse.eq(in_inverse)]
-            with m.Case(st_cols):
+                    m.next = "COLS"
+            with m.State("COLS"):
                 with m.If((cf_idx != n) & space):
                     m.d.comb += [rd_issue.eq(1), rd_addr.eq(Cat(cf_col, cf_row)),
                                  rd_tag.eq(Cat(cf_row == 0, cf_row == H - 1))]
@@ -327,19 +327,27 @@ class FFT2D(wiring.Component):
                     with m.Else():
                         m.d.sync += cf_row.eq(cf_row + 1)
                 with m.If((cf_idx == n) & ~inflight & ~rd_fifo.r_rdy):
-                    m.d.sync += state.eq(st_cdrain)
-            with m.Case(st_cdrain):
+                    m.next = "COL_DRAIN"
+            with m.State("COL_DRAIN"):
                 with m.If(w_col & (co_cnt == n - 1)):
-                    m.d.sync += [state.eq(st_out), out_idx.eq(0), sent.eq(0)]
-            with m.Case(st_out):
+                    m.d.sync += [out_idx.eq(0), sent.eq(0)]
+                    m.next = "OUT"
+            with m.State("OUT"):
                 with m.If((out_idx != n) & space):
                     m.d.comb += [rd_issue.eq(1), rd_addr.eq(out_idx[:lw + lh]),
                                  rd_tag.eq(Cat(out_idx == 0, out_idx == n - 1))]
                     m.d.sync += out_idx.eq(out_idx + 1)
                 with m.If((sent == n - 1) & self.o.valid & self.o.ready):
-                    m.d.sync += state.eq(Mux(in_active | pending | take, st_rows, st_idle))
-
-        m.d.comb += self.busy.eq((state != st_idle) | in_active)
+                    with m.If(in_active | pending | take):
+                        m.next = "ROWS"
+                    with m.Else():
+                        m.next = "IDLE"
+        m.d.comb += [
+            idle.eq(fsm.ongoing("IDLE")),
+            col_feed.eq(fsm.ongoing("COLS")),
+            out_reading.eq(fsm.ongoing("OUT")),
+            self.busy.eq(~idle | in_active),
+        ]
 
         # sticky flags
         with m.If(self.clear):

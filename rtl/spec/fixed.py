@@ -17,7 +17,6 @@ import numpy as np
 
 __all__ = [
     "ROUNDING_MODES", "round_shift", "saturate", "sat_bounds", "to_object",
-    "isqrt_floor", "as_int64",
 ]
 
 #: Rounding modes for a right shift by ``s`` bits.
@@ -119,21 +118,3 @@ def to_object(x):
     out.flat[:] = [int(v) for v in a.flat]
     return out
 
-
-def as_int64(x):
-    """Convert an object array of ints known to fit in int64 back to int64."""
-    a = np.asarray(x)
-    if a.dtype == object:
-        for v in a.flat:
-            if not -(1 << 63) <= v < (1 << 63):
-                raise OverflowError(f"value {v} does not fit in int64")
-        return a.astype(np.int64)
-    return a.astype(np.int64)
-
-
-def isqrt_floor(v):
-    """Floor of the square root of a non-negative Python int (exact)."""
-    import math
-    if v < 0:
-        raise ValueError(f"isqrt of negative value {v}")
-    return math.isqrt(int(v))
