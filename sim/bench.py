@@ -1,13 +1,15 @@
 """``make bench``: figures, printed and written to ``build/bench/bench.json``.
 
-* simulated clocks per second and seconds per 4K frame (2 475 000 clocks) of
+* simulated clocks per second and seconds per 4K frame
+  (``rtl.spec.timing.FRAME_CLOCKS_4K`` clocks) of
   the emitted Verilog: the HDL video source on Verilator (the fast path), the
   cocotbext-axi-driven video path on Verilator (Python on every clock), and
   the HDL video source on Icarus (measured on a 720p frame; speed per clock
   does not depend on the frame size);
 * the bit-exact model's frames per second on 4K frames (tracker time only);
-* the hardware's frame rate at 148.5 MHz implied by the cycle counts, and the
-  worst-case processing cycles per frame beside the 2 475 000 budget;
+* the hardware's frame rate at ``rtl.spec.timing.CLOCK_HZ`` implied by the
+  cycle counts, and the worst-case processing cycles per frame beside that
+  frame budget;
 * the FFT's SQNR table (``sim/fft_sqnr.py``).
 
 Machines here are shared and noisy: the figures of one run are comparable
@@ -19,10 +21,9 @@ import json
 import pathlib
 import time
 
-__all__ = ["main"]
+from rtl.spec.timing import CLOCK_HZ, FRAME_CLOCKS_4K as FRAME_CLOCKS
 
-CLOCK_HZ = 148.5e6
-FRAME_CLOCKS = 4400 * 2250 // 4
+__all__ = ["main"]
 
 
 def model_speed(frames=20):
@@ -95,8 +96,8 @@ def main(argv=None):
     if "verilator_fast" in speeds and "verilator_cocotb" in speeds:
         print(f"fast path / cocotbext-axi path: {speeds['verilator_fast'] / speeds['verilator_cocotb']:.1f}x")
     print(f"bit-exact model: {model_fps:.1f} frames/s on 4K frames (tracker time only)")
-    print(f"hardware at 148.5 MHz: {res['hw_fps_at_148_5mhz']} frames/s (one 4K60 frame is "
-          f"{FRAME_CLOCKS:,} clocks); processing alone would allow {res['hw_fps_processing_bound']} "
+    print(f"hardware at {CLOCK_HZ / 1e6:g} MHz: {res['hw_fps_at_148_5mhz']} frames/s (one 4K60 "
+          f"frame is {FRAME_CLOCKS:,} clocks); processing alone would allow {res['hw_fps_processing_bound']} "
           f"frames/s")
     print(f"worst-case processing: {worst:,} clocks a frame, {100 * worst / FRAME_CLOCKS:.1f} % "
           f"of the {FRAME_CLOCKS:,}-clock budget")

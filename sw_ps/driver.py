@@ -1,155 +1,265 @@
-"""PS driver: reads the patch and writes the coefficients over 32-bit buses.
+"""The PS driver, sans IO: every task of the ARM as one sequence of
+register and BRAM operations.
 
-A *bus* is any object with ``read32(addr) -> int`` and ``write32(addr, value,
-strb=0xF)``. Here that is :class:`AxiBramController` in front of a memory
-model; in the cocotb system test it is an AXI master driving the emulated
-controller onto the RTL's ``bram_*`` ports (same driver code, async bus).
+Each task is a generator yielding the ops of :mod:`sw_ps.ops` and receiving
+their results by ``send``; the same sequence runs on the Python models
+(:class:`sw_ps.model_io.ModelRunner`, synchronous) and over AXI on the
+emitted RTL (``sim.cosim.ps_runner.CocotbRunner``, async). Fields are packed
+only by :mod:`sw_ps.regs`, BRAM words laid out only by
+:mod:`rtl.spec.layout`.
+
+Tasks: :func:`check_config`, :func:`configure`, :func:`capture_patch`,
+:func:`load_h`, :func:`initialise` (all of these), :func:`start_tracking`,
+:func:`read_result`, :func:`recover`; BRAM access :func:`read_patch`,
+:func:`write_coefficients`, :func:`read_coefficients`.
+
+Examples
+--------
+>>> runner = ModelRunner(buses, ctrl=bus)                       # doctest: +SKIP
+>>> patch, coefs = runner.run(initialise(1920, 1080, 64, 64))     # doctest: +SKIP
+>>> res = runner.run(read_result())                             # doctest: +SKIP
 """
 
-import numpy as np
-
-from rtl.spec.params import FixedParams
 from rtl.spec import layout
+from rtl.spec.params import FixedParams, ilog2
+from . import regs
 from .init import InitConfig, init_filter, quantise_ab
+from .model_io import ModelRunner
+from .ops import (IRQ_CAUSES, BramRead, BramWrite, DriverError, FrameResult, RegRead, RegWrite,
+                  WaitIrq)
 
-__all__ = ["AxiBramController", "CoefBramModel", "PatchBramModel", "PsDriver"]
+__all__ = ["modify_reg", "expect_irq", "check_config", "configure", "read_patch",
+           "write_coefficients", "read_coefficients", "compute_ab", "capture_patch", "load_h",
+           "initialise", "start_tracking", "read_result", "recover", "psr_threshold_q",
+           "PsDriver", "COEF_PARTS"]
+
+#: Every part of the coefficient BRAM (A, B written by the PS; Hc by the PL).
+COEF_PARTS = (layout.PART_A_RE, layout.PART_A_IM, layout.PART_B, layout.PART_H_RE,
+              layout.PART_H_IM)
 
 
-class AxiBramController:
-    """The PS's view of Xilinx's AXI BRAM Controller (32-bit, single port).
+def _params(params):
+    params = FixedParams() if params is None else params
+    if not isinstance(params, FixedParams):
+        raise TypeError(f"params must be FixedParams, got {type(params).__name__}")
+    return params
 
-    Byte addresses are offsets into the controller's aperture; accesses must
-    be word aligned and inside the aperture. ``strb`` carries the AXI write
-    strobes (one bit a byte).
+
+# -- building blocks ----------------------------------------------------------------
+
+
+def modify_reg(name, **fields):
+    """Read-modify-write of ``rw`` register ``name``: the fields not named keep their value."""
+    if regs.ACCESS.get(name) != "rw":
+        raise ValueError(f"modify_reg({name!r}): only rw registers can be read-modify-written")
+    current = yield RegRead(name)
+    yield RegWrite(name, {**current, **fields})
+
+
+def expect_irq(cause, frames=3, clear=True):
+    """Wait for the interrupt, check that ``cause`` is pending, clear it.
+
+    Returns the IRQ_STATUS fields read. Raises :class:`DriverError` when the
+    interrupt came for other causes only.
     """
-
-    def __init__(self, memory, aperture):
-        if aperture <= 0 or aperture & (aperture - 1):
-            raise ValueError(f"aperture {aperture} must be a power of two")
-        self.memory = memory
-        self.aperture = aperture
-
-    def _check(self, addr):
-        if not isinstance(addr, (int, np.integer)):
-            raise TypeError(f"address {addr!r} must be an int")
-        if addr % 4:
-            raise ValueError(f"address {addr:#x} is not 32-bit aligned")
-        if not 0 <= addr < self.aperture:
-            raise ValueError(f"address {addr:#x} is outside the {self.aperture:#x}-byte aperture")
-
-    def read32(self, addr):
-        self._check(addr)
-        return self.memory.read_word(addr >> 2) & 0xFFFFFFFF
-
-    def write32(self, addr, value, strb=0xF):
-        self._check(addr)
-        if not 0 <= int(value) <= 0xFFFFFFFF:
-            raise ValueError(f"value {value!r} is not a 32-bit word")
-        if not 0 <= strb <= 0xF:
-            raise ValueError(f"strobe {strb!r} is not 4 bits")
-        self.memory.write_word(addr >> 2, int(value), strb)
+    yield WaitIrq(cause, frames)
+    status = yield RegRead("IRQ_STATUS")
+    if not status[cause]:
+        raise DriverError(f"interrupt without {cause}: IRQ_STATUS {status}")
+    if clear:
+        yield RegWrite("IRQ_STATUS", {cause: 1})
+    return status
 
 
-class PatchBramModel:
-    """Behaviour of the PL's patch BRAM port: read-only words of a patch."""
+def _read_words(port, unpack):
+    """Sub-sequence: the words ``unpack(read32)`` needs, read with :class:`BramRead`.
 
-    def __init__(self, params):
-        self.params = params
-        self.words = {}
-
-    def load(self, patch):
-        self.words = {a >> 2: w for a, w in layout.patch_words(patch)}
-
-    def read_word(self, index):
-        return self.words.get(index, 0)
-
-    def write_word(self, index, value, strb):
-        pass  # read-only from the PS: writes are ignored, as in the RTL
-
-
-class CoefBramModel:
-    """Behaviour of the PL's coefficient BRAM port over half-plane arrays.
-
-    ``a_re``, ``a_im``, ``b`` are writable, ``h_re``, ``h_im`` read-only;
-    everything else reads as zero and ignores writes.
+    ``unpack`` (a :mod:`rtl.spec.layout` reader) runs twice: once on a
+    recorder to learn the addresses it reads, then on the words fetched, so
+    the layout stays written in one place only.
     """
+    addrs = []
+    unpack(lambda a: addrs.append(a) or 0)
+    words = {}
+    for a in addrs:
+        if a not in words:
+            words[a] = yield BramRead(port, a)
+    return unpack(words.__getitem__)
 
-    def __init__(self, params):
-        self.params = params
-        shape = (params.win_h, params.half_w)
-        self.parts = {p: np.zeros(shape, dtype=object) for p in
-                      (layout.PART_A_RE, layout.PART_A_IM, layout.PART_B,
-                       layout.PART_H_RE, layout.PART_H_IM)}
-        for arr in self.parts.values():
-            arr[...] = 0
 
-    def _decode(self, index):
-        k, rest = divmod(index, layout.ENTRY_BYTES // 4)
-        part, half = divmod(rest, 2)
-        if k >= self.params.n_coef or part not in self.parts:
-            return None
-        v, u = divmod(k, self.params.half_w)
-        return part, v, u, half
+def read_patch(params=None):
+    """The captured patch, read from the patch BRAM (uint8 ``(patch_h, patch_w)``)."""
+    params = _params(params)
+    return (yield from _read_words("patch", lambda rd: layout.patch_from_words(rd, params)))
 
-    def read_word(self, index):
-        d = self._decode(index)
-        if d is None:
-            return 0
-        part, v, u, half = d
-        val = int(self.parts[part][v, u]) & ((1 << 64) - 1)
-        return (val >> (32 * half)) & 0xFFFFFFFF
 
-    def write_word(self, index, value, strb):
-        d = self._decode(index)
-        if d is None or d[0] not in layout.WRITABLE_PARTS:
-            return
-        part, v, u, half = d
-        old = int(self.parts[part][v, u]) & ((1 << 64) - 1)
-        word = (old >> (32 * half)) & 0xFFFFFFFF
-        for byte in range(4):
-            if strb >> byte & 1:
-                m = 0xFF << (8 * byte)
-                word = (word & ~m) | (value & m)
-        new = (old & ~(0xFFFFFFFF << (32 * half))) | (word << (32 * half))
-        self.parts[part][v, u] = new - (1 << 64) if new >> 63 else new
+def write_coefficients(a_re, a_im, b, params=None):
+    """A and B (half plane, fixed point) into the coefficient BRAM."""
+    params = _params(params)
+    for addr, word in layout.coef_words(a_re, a_im, b, params):
+        yield BramWrite("coef", addr, word)
+
+
+def read_coefficients(params=None, parts=COEF_PARTS):
+    """``{part: object array}`` read back from the coefficient BRAM."""
+    params = _params(params)
+    return (yield from _read_words(
+        "coef", lambda rd: layout.coef_from_words(rd, params, parts)))
+
+
+def compute_ab(patch, params=None, config=None):
+    """Fixed-point half-plane ``(A_re, A_im, B)`` for a patch (no IO)."""
+    params = _params(params)
+    a, b = init_filter(patch, params, config or InitConfig())
+    ar, ai, bq, _ = quantise_ab(a, b, params)
+    return ar, ai, bq
+
+
+def psr_threshold_q(value, params=None):
+    """The PSR_THRESHOLD word for a PSR ``value`` (Q.psr_frac, saturated)."""
+    params = _params(params)
+    if not isinstance(value, (int, float)) or value < 0:
+        raise ValueError(f"psr threshold {value!r} must be a number >= 0")
+    return min(int(round(value * (1 << params.psr_frac))), (1 << params.psr_width) - 1)
+
+
+# -- the tasks ------------------------------------------------------------------------
+
+
+def check_config(params=None):
+    """Check ID and the bitstream's CONFIG against ``params``; raises :class:`DriverError`."""
+    params = _params(params)
+    ident = yield RegRead("ID")
+    if ident["id"] != regs.ID_VALUE:
+        raise DriverError(f"ID reads {ident['id']:#010x}, not {regs.ID_VALUE:#010x}: "
+                          f"no mosse4k at this address")
+    cfg = yield RegRead("CONFIG")
+    want = dict(log2_win_w=ilog2(params.win_w), log2_win_h=ilog2(params.win_h),
+                fft_width=params.fft_width, coef_width=params.coef_width)
+    if cfg != want:
+        raise DriverError(f"the bitstream's CONFIG {cfg} is not the driver's {want}")
+    return cfg
+
+
+def configure(x, y, box_w, box_h, thickness=2):
+    """Initial position, box and interrupt enables (every cause)."""
+    if not isinstance(thickness, int) or not 1 <= thickness <= 4:
+        raise ValueError(f"thickness={thickness!r} must be 1..4 pixels")
+    yield RegWrite("INIT_POS", dict(x=x, y=y))
+    yield RegWrite("BOX_SIZE", dict(w=box_w, h=box_h, thickness=thickness - 1))
+    yield RegWrite("IRQ_ENABLE", {cause: 1 for cause in IRQ_CAUSES})
+
+
+def capture_patch(params=None):
+    """Start at INIT_POS, capture the patch from the next frame and read it.
+
+    The PL captures from the frame after the command: a bench feeds it at
+    the :class:`WaitIrq` (the runners' ``before_wait``).
+    """
+    params = _params(params)
+    yield RegWrite("COMMAND", dict(start_at_init=1, capture_patch=1))
+    yield from expect_irq("patch_done")
+    return (yield from read_patch(params))
+
+
+def load_h(a_re, a_im, b, params=None):
+    """Write A and B and let the PL derive Hc (``h_from_ps``)."""
+    params = _params(params)
+    yield from write_coefficients(a_re, a_im, b, params)
+    yield RegWrite("COMMAND", dict(h_from_ps=1))
+    yield from expect_irq("h_done")
+
+
+def initialise(x, y, box_w, box_h, params=None, config=None, thickness=2):
+    """The whole initialisation: check, configure, capture, compute A and B, load Hc.
+
+    Returns
+    -------
+    patch : uint8 array
+        The patch the PS read.
+    coefs : tuple
+        ``(A_re, A_im, B)`` as written.
+    """
+    params = _params(params)
+    yield from check_config(params)
+    yield from configure(x, y, box_w, box_h, thickness)
+    patch = yield from capture_patch(params)
+    coefs = compute_ab(patch, params, config)
+    yield from load_h(*coefs, params)
+    return patch, coefs
+
+
+def start_tracking(psr_threshold=0, track=True, update=True, box=True):
+    """PSR gate (the raw register word, see :func:`psr_threshold_q`) and the control flags."""
+    yield RegWrite("PSR_THRESHOLD", dict(value=psr_threshold))
+    yield from modify_reg("CONTROL", operate=1, track=int(track), update=int(update),
+                          box_en=int(box))
+
+
+def read_result(frames=3):
+    """After a frame's interrupt: its :class:`FrameResult`; the interrupt is then cleared."""
+    yield from expect_irq("frame_done", frames, clear=False)
+    pos = yield RegRead("POSITION")
+    peak = yield RegRead("PEAK")
+    psr = yield RegRead("PSR")
+    cycles = yield RegRead("CYCLES")
+    flags = yield RegRead("FLAGS")
+    status = yield RegRead("STATUS")
+    yield RegWrite("IRQ_STATUS", dict(frame_done=1))
+    return FrameResult(cx=pos["x"], cy=pos["y"], peak=peak["value"], psr=psr["value"],
+                       cycles=cycles["count"], updated=bool(status["updated"]), flags=flags)
+
+
+def recover():
+    """After an error: stop tracking, soft-reset the core, clear every sticky
+    flag and pending interrupt. Returns the FLAGS fields found (the PS then
+    initialises again)."""
+    flags = yield RegRead("FLAGS")
+    yield from modify_reg("CONTROL", operate=0, track=0, update=0)
+    yield RegWrite("COMMAND", dict(soft_reset=1))
+    # FLAGS.framing also clears the ERR_* counters: always write it
+    yield RegWrite("FLAGS", {**{f: 1 for f, v in flags.items() if v}, "framing": 1})
+    yield RegWrite("IRQ_STATUS", {cause: 1 for cause in IRQ_CAUSES})
+    return flags
 
 
 class PsDriver:
-    """Filter initialisation as the ARM runs it.
+    """The BRAM half of the initialisation on synchronous buses.
 
     Parameters
     ----------
     patch_bus, coef_bus
-        Buses to the two BRAM controllers.
+        Buses to the two BRAM controllers (``read32``/``write32``, e.g.
+        :class:`sw_ps.model_io.BramBus`).
     params : FixedParams
     config : InitConfig
+
+    Each method runs the sequence of the same name through a
+    :class:`ModelRunner`.
     """
 
     def __init__(self, patch_bus, coef_bus, params=None, config=None):
-        self.params = params or FixedParams()
+        self.params = _params(params)
         self.config = config or InitConfig()
         self.patch_bus = patch_bus
         self.coef_bus = coef_bus
+        self.runner = ModelRunner({"patch": patch_bus, "coef": coef_bus})
 
     def read_patch(self):
-        return layout.patch_from_words(self.patch_bus.read32, self.params)
+        return self.runner.run(read_patch(self.params))
 
     def compute(self, patch):
         """Fixed-point half-plane ``(A_re, A_im, B)`` for a patch."""
-        a, b = init_filter(patch, self.params, self.config)
-        ar, ai, bq, _ = quantise_ab(a, b, self.params)
-        return ar, ai, bq
+        return compute_ab(patch, self.params, self.config)
 
     def write_coefficients(self, a_re, a_im, b):
-        for addr, word in layout.coef_words(a_re, a_im, b, self.params):
-            self.coef_bus.write32(addr, word)
+        self.runner.run(write_coefficients(a_re, a_im, b, self.params))
 
     def read_coefficients(self):
-        return layout.coef_from_words(self.coef_bus.read32, self.params)
+        return self.runner.run(read_coefficients(self.params))
 
     def initialise(self):
         """Read the patch, compute A and B, write them. Returns ``(A_re, A_im, B)``."""
-        patch = self.read_patch()
-        ar, ai, bq = self.compute(patch)
-        self.write_coefficients(ar, ai, bq)
-        return ar, ai, bq
+        coefs = self.compute(self.read_patch())
+        self.write_coefficients(*coefs)
+        return coefs

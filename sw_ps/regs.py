@@ -7,10 +7,15 @@ checks every one against :data:`rtl.spec.regmap.REGISTERS`, in both directions.
 Naming: ``<REG>`` is the byte offset, ``<REG>_<FIELD>_SHIFT`` and
 ``<REG>_<FIELD>_MASK`` (in place) locate every field, and a one-bit field
 also has ``<REG>_<FIELD>`` = its bit. :data:`ACCESS` and :data:`FIELDS`
-describe each register for :class:`Regs`.
+describe each register for :class:`Regs`; :func:`pack` and :func:`unpack`
+convert between field values and words (the one place the driver packs
+fields: :class:`Regs` and the sans-IO sequences of :mod:`sw_ps.driver`).
 """
 
-__all__ = ["Regs", "ACCESS", "FIELDS", "ID_VALUE"]
+import numbers
+
+__all__ = ["Regs", "ACCESS", "FIELDS", "SIGNED", "ID_VALUE", "offset", "locate", "pack",
+           "unpack"]
 
 #: What ID reads: "MOS4".
 ID_VALUE = 0x4D4F5334
@@ -241,6 +246,72 @@ FIELDS = {
 }
 
 
+#: Fields holding two's-complement values: :func:`unpack` sign-extends them.
+SIGNED = frozenset({("PEAK", "value")})
+
+
+def offset(name):
+    """Byte offset of register ``name``."""
+    if name not in ACCESS:
+        raise KeyError(f"no register {name!r}")
+    return globals()[name]
+
+
+def locate(name, field):
+    """``(shift, mask)`` of ``field`` of register ``name``; mask in place."""
+    if name not in FIELDS:
+        raise KeyError(f"no register {name!r}")
+    if field not in FIELDS[name]:
+        raise KeyError(f"register {name} has no field {field!r} (fields: {FIELDS[name]})")
+    key = f"{name}_{field.upper()}"
+    return globals()[key + "_SHIFT"], globals()[key + "_MASK"]
+
+
+def pack(name, fields, base=0):
+    """The word of register ``name`` with ``fields`` set in ``base``.
+
+    Parameters
+    ----------
+    name : str
+    fields : dict
+        ``{field: value}``; a signed field (:data:`SIGNED`) takes negative values.
+    base : int
+        The other bits (0, or the register's current word for a
+        read-modify-write).
+
+    Raises
+    ------
+    KeyError
+        Unknown register or field.
+    ValueError
+        A value that does not fit its field.
+    """
+    word = int(base)
+    for f, value in fields.items():
+        shift, mask = locate(name, f)
+        width = bin(mask).count("1")
+        lo = -(1 << (width - 1)) if (name, f) in SIGNED else 0
+        if not isinstance(value, numbers.Integral) or not lo <= value <= mask >> shift:
+            raise ValueError(f"{name}.{f}={value!r} does not fit {width} bits")
+        word = (word & ~mask) | ((int(value) << shift) & mask)
+    return word
+
+
+def unpack(name, word):
+    """Every field of register ``name`` in ``word``, as a dict (signed fields sign-extended)."""
+    if name not in FIELDS:
+        raise KeyError(f"no register {name!r}")
+    out = {}
+    for f in FIELDS[name]:
+        shift, mask = locate(name, f)
+        v = (int(word) & mask) >> shift
+        if (name, f) in SIGNED:
+            top = 1 << (bin(mask).count("1") - 1)
+            v -= (v & top) << 1
+        out[f] = v
+    return out
+
+
 class Regs:
     """Named access to the control registers over a 32-bit bus.
 
@@ -268,22 +339,8 @@ class Regs:
                 raise TypeError(f"bus {bus!r} has no {method}() method")
         self.bus = bus
 
-    @staticmethod
-    def offset(name):
-        """Byte offset of register ``name``."""
-        if name not in ACCESS:
-            raise KeyError(f"no register {name!r}")
-        return globals()[name]
-
-    @staticmethod
-    def locate(name, field):
-        """``(shift, mask)`` of ``field`` of register ``name``; mask in place."""
-        if name not in FIELDS:
-            raise KeyError(f"no register {name!r}")
-        if field not in FIELDS[name]:
-            raise KeyError(f"register {name} has no field {field!r} (fields: {FIELDS[name]})")
-        key = f"{name}_{field.upper()}"
-        return globals()[key + "_SHIFT"], globals()[key + "_MASK"]
+    offset = staticmethod(offset)
+    locate = staticmethod(locate)
 
     def read(self, name):
         """The 32-bit word of register ``name``."""
@@ -291,17 +348,12 @@ class Regs:
 
     def field(self, name, field):
         """The value of one field, read from the bus."""
-        shift, mask = self.locate(name, field)
-        return (self.read(name) & mask) >> shift
+        self.locate(name, field)
+        return unpack(name, self.read(name))[field]
 
     def fields(self, name):
         """Every field of register ``name`` as a dict, from one read."""
-        word = self.read(name)
-        out = {}
-        for f in FIELDS[name]:
-            shift, mask = self.locate(name, f)
-            out[f] = (word & mask) >> shift
-        return out
+        return unpack(name, self.read(name))
 
     def write(self, name, **fields):
         """Write fields of register ``name``.
@@ -324,13 +376,9 @@ class Regs:
             raise ValueError(f"register {name} is read only")
         if not fields:
             raise ValueError(f"write({name!r}) names no field")
-        word = self.read(name) if access == "rw" else 0
-        for f, value in fields.items():
-            shift, mask = self.locate(name, f)
-            if not isinstance(value, int) or not 0 <= value <= mask >> shift:
-                width = bin(mask).count("1")
-                raise ValueError(f"{name}.{f}={value!r} does not fit {width} bits")
-            word = (word & ~mask) | (value << shift)
+        for f in fields:
+            self.locate(name, f)      # unknown fields fail before any bus access
+        word = pack(name, fields, self.read(name) if access == "rw" else 0)
         self.bus.write32(self.offset(name), word)
         return word
 

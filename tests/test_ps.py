@@ -5,7 +5,8 @@ import pytest
 
 from rtl.spec.params import FixedParams
 from rtl.spec import layout
-from sw_ps.driver import AxiBramController, CoefBramModel, PatchBramModel, PsDriver
+from sw_ps.driver import PsDriver
+from sw_ps.model_io import BramBus, CoefBramModel, PatchBramModel
 from sw_ps.float_ref import fft_scaled, preprocess_float
 from sw_ps.init import InitConfig, dequantise, init_filter, quantise, quantise_ab
 
@@ -101,13 +102,13 @@ def test_layout_addresses():
         layout.coef_address(33, 0, 0, 0, P)
 
 
-def test_driver_round_trip_through_controller(rng):
+def test_driver_round_trip_through_bram_bus(rng):
     patch = textured_patch(rng)
     pmem = PatchBramModel(P)
     pmem.load(patch)
     cmem = CoefBramModel(P)
-    drv = PsDriver(AxiBramController(pmem, layout.patch_aperture(P)),
-                   AxiBramController(cmem, layout.coef_aperture(P)), P, InitConfig(n_samples=4))
+    drv = PsDriver(BramBus(pmem, layout.patch_aperture(P)),
+                   BramBus(cmem, layout.coef_aperture(P)), P, InitConfig(n_samples=4))
     np.testing.assert_array_equal(drv.read_patch(), patch)
     ar, ai, bq = drv.initialise()
     back = drv.read_coefficients()
@@ -124,8 +125,8 @@ def test_driver_round_trip_through_controller(rng):
     assert drv.coef_bus.read32(addr) == 0xAA22CC44
 
 
-def test_controller_rejects_bad_accesses():
-    c = AxiBramController(CoefBramModel(P), layout.coef_aperture(P))
+def test_bram_bus_rejects_bad_accesses():
+    c = BramBus(CoefBramModel(P), layout.coef_aperture(P))
     with pytest.raises(ValueError, match="0x3 is not 32-bit aligned"):
         c.read32(3)
     with pytest.raises(ValueError, match="outside"):

@@ -13,6 +13,7 @@ from cocotb.triggers import ClockCycles, RisingEdge
 from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamSink, AxiStreamSource
 
 from rtl.flow.simulators import cocotb_params
+from rtl.spec import timing
 from sim.video_io import frame_to_beat_ints
 
 P = cocotb_params()
@@ -20,7 +21,7 @@ P = cocotb_params()
 
 @cocotb.test()
 async def cocotbext_stream_speed(dut):
-    cocotb.start_soon(Clock(dut.aclk, 6.734, unit="ns").start())
+    cocotb.start_soon(Clock(dut.aclk, timing.CLOCK_PERIOD_NS, unit="ns").start())
     for name in ("bram_patch_clk", "bram_coef_clk"):
         getattr(dut, name).value = 0
     dut.aresetn.value = 0
@@ -34,7 +35,7 @@ async def cocotbext_stream_speed(dut):
     rng = np.random.default_rng(1)
     lines = rng.integers(0, 256, (P["lines"], P["width"], 3)).astype(np.uint8)
     beats = frame_to_beat_ints(lines)
-    per_line = P["width"] // 4
+    per_line = P["width"] // timing.PIXELS_PER_CLOCK
     t0 = time.perf_counter()
     n0 = 0
     cycles = 0

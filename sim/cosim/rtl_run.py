@@ -9,30 +9,18 @@ report.
 
 import json
 import pathlib
+from dataclasses import dataclass
 
 from rtl.flow.simulators import BUILD, build_dir_for, run_cocotb
+from rtl.spec import timing
+# re-exported: sim/eval.py reads the bench's frame padding from here
+from rtl.spec.timing import MIN_FRAME_CLOCKS
+from sw_ps.ops import FrameResult
 
-__all__ = ["run_system", "run_rtl", "RtlTracker", "TIMING", "HDL"]
+__all__ = ["run_system", "run_rtl", "RtlTracker", "RtlStep", "HDL", "MIN_FRAME_CLOCKS"]
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 HDL = pathlib.Path(__file__).resolve().parent / "hdl" / "tb_mosse.v"
-#: CTA-861 total sizes: 3840x2160 @ 60 (594 MHz pixel clock = 148.5 MHz at 4 ppc):
-#: 4400 x 2250, 1100 clocks a line; 1920x1080 @ 60: 2200 x 1125; 1280x720 @ 60:
-#: 1650 x 750 (309 k clocks a frame at 4 ppc, still more than a frame's processing).
-TIMING = {(3840, 2160): (4400, 2250), (1920, 1080): (2200, 1125), (1280, 720): (1650, 750)}
-
-
-#: Frames smaller than 1080p get vertical blanking up to this many clocks a
-#: frame, so that one frame's processing (about 225 k clocks) fits in it.
-MIN_FRAME_CLOCKS = 300_000
-
-
-def _timing(width, height):
-    if (width, height) in TIMING:
-        return TIMING[(width, height)]
-    h_total = width + max(16, (width // 10) // 4 * 4)
-    v_total = max(height + max(4, height // 25), -(-MIN_FRAME_CLOCKS * 4 // h_total))
-    return h_total, v_total
 
 
 def run_system(*, sequence, frames, simulator="verilator", width=3840, height=2160, seed=0,
@@ -43,7 +31,7 @@ def run_system(*, sequence, frames, simulator="verilator", width=3840, height=21
     as downscaled PNGs (``out_NNN.png``) before the raw files are removed.
     """
     from rtl.flow.build import emit_top
-    h_total, v_total = _timing(width, height)
+    hdl = timing.bench_parameters(width, height)
     # the frame size is a Verilog parameter of the bench: one build per size
     build_name = f"{name or 'system'}_{width}x{height}"
     work = build_dir_for(build_name, simulator)
@@ -53,13 +41,12 @@ def run_system(*, sequence, frames, simulator="verilator", width=3840, height=21
     if result.exists():
         result.unlink()
     params = dict(sequence=sequence, frames=frames, width=width, height=height,
-                  h_total=h_total, v_total=v_total, workdir=str(work), seed=seed,
-                  check_coefs=check_coefs, psr_threshold=psr_threshold, result=str(result))
-    hdl = dict(WIDTH=width, HEIGHT=height, H_TOTAL=h_total, V_TOTAL=v_total)
+                  workdir=str(work), seed=seed, check_coefs=check_coefs,
+                  psr_threshold=psr_threshold, result=str(result))
     try:
         run_cocotb(sources=[top, HDL], toplevel="tb_mosse", module="sim.cosim.system_tb",
                    simulator=simulator, build_name=build_name, params=params, timing=True,
-                   hdl_parameters=hdl, test_filter="system_4k")
+                   hdl_parameters=hdl, test_filter="system_track")
     finally:
         if video_dir is not None:
             _save_video(work, video_dir, width, height, scale)
@@ -102,14 +89,23 @@ def run_rtl(scene, frames, simulator="verilator", out=None, progress=True):
                 stalls=res["stalls"], sim_cycles=res["sim_cycles"])
 
 
+@dataclass
+class RtlStep(FrameResult):
+    """:attr:`RtlTracker.last`: the PS driver's :class:`~sw_ps.ops.FrameResult`
+    of the frame and the bench's count of input stalls so far."""
+    stalls: int = 0
+
+
 class RtlTracker:
     """The emitted RTL as a tracker with ``FixedTracker``'s interface.
 
     ``init`` starts the co-simulation (``system_server`` in
     ``sim/cosim/system_tb.py``) in a child process for the frame size;
     ``update`` hands it one frame and waits for the RTL's result, read over
-    AXI4-Lite as the PS would. The bench initialises the filter exactly as
-    the PS does. One build serves every run of the same frame size.
+    AXI4-Lite by the PS driver's sequences (``sw_ps.driver``), which also
+    initialise the filter. One build serves every run of the same frame size.
+    Use it as a context manager, or call :meth:`close`, to end the
+    co-simulation.
 
     Parameters
     ----------
@@ -144,8 +140,7 @@ class RtlTracker:
         check_frame(frame)
         check_box(box, frame.shape)
         h, w = frame.shape[:2]
-        if w % 4:
-            raise ValueError(f"frame width {w} is not a multiple of 4 (4 pixels a clock)")
+        timing.raster(w, h)     # a width of whole beats: ValueError otherwise
         self.size = (float(box[2]), float(box[3]))
         self.dir = pathlib.Path(tempfile.mkdtemp(prefix="rtl_serve_", dir=BUILD))
         np.save(self.dir / "frame_0.npy", frame)
@@ -182,11 +177,16 @@ class RtlTracker:
         np.save(tmp, frame)
         tmp.rename(self.dir / f"frame_{self.k}.npy")
         r = self._wait(self.dir / f"result_{self.k}.json")
-        self.pos = tuple(r["pos"])
-        self.last = type("RtlStep", (), dict(cx=self.pos[0], cy=self.pos[1], psr=r["psr"],
-                                            peak=r["peak"], updated=r["updated"],
-                                            cycles=r["cycles"], stalls=r["stalls"]))()
+        self.last = RtlStep(**r)
+        self.pos = (self.last.cx, self.last.cy)
         return True, box_at(*self.pos, self.size)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
 
     def close(self):
         """End the co-simulation and remove its run folder (raw frames)."""
@@ -204,9 +204,6 @@ class RtlTracker:
                 shutil.rmtree(self.dir, ignore_errors=True)  # keep it for the log on failure
         self.proc = None
 
-    def __del__(self):
-        self.close()
-
 
 def _serve(argv=None):
     import argparse
@@ -217,14 +214,12 @@ def _serve(argv=None):
     ap.add_argument("--simulator", default="verilator")
     a = ap.parse_args(argv)
     from rtl.flow.build import emit_top
-    h_total, v_total = _timing(a.width, a.height)
     name = f"serve_{a.width}x{a.height}"
     top = emit_top(BUILD / name / "mosse_tracker.v")
     run_cocotb(sources=[top, HDL], toplevel="tb_mosse", module="sim.cosim.system_tb",
                simulator=a.simulator, build_name=name, timing=True, test_filter="system_server",
                params=dict(serve_dir=a.serve, workdir=a.serve, width=a.width, height=a.height),
-               hdl_parameters=dict(WIDTH=a.width, HEIGHT=a.height, H_TOTAL=h_total,
-                                   V_TOTAL=v_total),
+               hdl_parameters=timing.bench_parameters(a.width, a.height),
                test_dir=a.serve)
 
 

@@ -2,10 +2,11 @@
 // source/sink, so that 4K frames stream without Python on every clock.
 //
 // Video source: frame n is read from file "in_<n>.bin" (beats of 12 bytes,
-// most significant byte first, i.e. tdata[95:88] first) and sent at 4 pixels
-// per clock with CTA-861 blanking: every line is H_TOTAL/4 clocks, of which
-// WIDTH/4 carry tvalid; every frame is V_TOTAL lines, of which HEIGHT carry
-// pixels. Before frame n the bench raises need_frame and waits for
+// most significant byte first, i.e. tdata[95:88] first) and sent at
+// PIXELS_PER_CLOCK pixels per clock with CTA-861 blanking: every line is
+// H_TOTAL/PIXELS_PER_CLOCK clocks, of which WIDTH/PIXELS_PER_CLOCK carry
+// tvalid; every frame is V_TOTAL lines, of which HEIGHT carry pixels.
+// Before frame n the bench raises need_frame and waits for
 // frame_ready (Python writes the file meanwhile, in zero simulated time).
 // With m_axis tready always high the source never waits for s tready;
 // stalls counts the clocks where tvalid was high and tready low.
@@ -16,10 +17,14 @@
 //
 // The AXI4-Lite and BRAM ports are wired to top-level nets for cocotb.
 `timescale 1ns/1ps
+//
+// The frame size, the raster and the clock come from rtl/spec/timing.py
+// (bench_parameters) as Verilog parameters: the zero defaults stop the bench.
 module tb_mosse #(
-    parameter WIDTH = 3840, parameter HEIGHT = 2160,
-    parameter H_TOTAL = 4400, parameter V_TOTAL = 2250,
-    parameter real HALF_PERIOD = 3.367
+    parameter WIDTH = 0, parameter HEIGHT = 0,
+    parameter H_TOTAL = 0, parameter V_TOTAL = 0,
+    parameter PIXELS_PER_CLOCK = 0,
+    parameter real HALF_PERIOD = 0.0
 ) (
     // AXI4-Lite control, driven by cocotb
     input  wire [11:0] s_axi_ctrl_awaddr, input wire s_axi_ctrl_awvalid, output wire s_axi_ctrl_awready,
@@ -67,10 +72,19 @@ module tb_mosse #(
     output wire ps_clk
 );
     assign ps_clk = aclk & ps_active;
-    localparam BEATS = WIDTH / 4;
-    localparam LINE = H_TOTAL / 4;
+    localparam PPC = PIXELS_PER_CLOCK > 0 ? PIXELS_PER_CLOCK : 1;
+    localparam BEATS = WIDTH / PPC;
+    localparam LINE = H_TOTAL / PPC;
 
-    always #(HALF_PERIOD) aclk = ~aclk;
+    initial begin
+        // 24-bit pixels fill the 96-bit tdata
+        if (WIDTH <= 0 || HEIGHT <= 0 || H_TOTAL < WIDTH || V_TOTAL < HEIGHT
+                || PIXELS_PER_CLOCK * 24 != 96 || HALF_PERIOD <= 0.0) begin
+            $display("tb_mosse: bad or missing parameters (pass rtl/spec/timing.py bench_parameters)");
+            $finish;
+        end
+        forever #(HALF_PERIOD) aclk = ~aclk;
+    end
     always @(posedge aclk) cycles <= cycles + 1;
 
     reg  [95:0] s_tdata = 0;
