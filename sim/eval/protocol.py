@@ -7,6 +7,8 @@ hardware (its clock, its cycles a frame) lives in one place.
 
 import pathlib
 
+from rtl.spec import timing
+
 from ..scenes import ATTRIBUTES
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
@@ -15,16 +17,16 @@ DEFAULT_NANOTRACK_DIR = SHARED / "models" / "nanotrack"
 DEFAULT_OUT = "build/eval"
 
 # ----------------------------------------------------------------------------
-# the hardware's frame rate: the one place these constants live
+# the hardware's frame rate, from rtl/spec/timing.py
 # ----------------------------------------------------------------------------
 
 #: PL clock of the video pipeline (Hz): the 4K60 pixel clock (594 MHz) over
 #: the 4 pixels the stream carries per clock.
-HW_CLOCK_HZ = 148.5e6
+HW_CLOCK_HZ = float(timing.CLOCK_HZ)
 #: Clock cycles per 4K60 frame: the CTA-861 3840x2160p60 raster is 4400 x
 #: 2250 pixel clocks with blanking, 9 900 000 / 4 pixels a clock. The PL
 #: processes one frame per input frame, so this is the input frame time.
-HW_CYCLES_PER_FRAME = 2_475_000
+HW_CYCLES_PER_FRAME = timing.FRAME_CLOCKS_4K
 #: Frames per second of the hardware at :data:`HW_CLOCK_HZ`: 60.
 HW_FPS = HW_CLOCK_HZ / HW_CYCLES_PER_FRAME
 HW_FPS_KEY = "hw_fps_at_148_5mhz"

@@ -8,8 +8,14 @@ from dataclasses import dataclass
 
 import cv2
 
+from rtl.spec.params import FixedParams
+
 from .adapters import ModelAdapter, OpenCvAdapter, TrackerUnavailable
 from .protocol import DEFAULT_NANOTRACK_DIR, DEFAULT_PSR_THRESHOLD, HOLD_SUFFIX, SWEEP_PREFIX
+
+#: PSR registers are unsigned fixed point with ``psr_frac`` fraction bits.
+PSR_SCALE = 1.0 / (1 << FixedParams().psr_frac)
+
 
 @dataclass(frozen=True)
 class EvalOptions:
@@ -87,7 +93,7 @@ def _check_none(opts):
 
 def _build_fixed(name, opts, threshold, hold=False):
     from ..model import FixedTracker
-    return ModelAdapter(name, FixedTracker(psr_threshold=threshold), psr_scale=1 / 65536,
+    return ModelAdapter(name, FixedTracker(psr_threshold=threshold), psr_scale=PSR_SCALE,
                         scale=opts.scale_of(name), hold=hold)
 
 
@@ -101,7 +107,7 @@ def _build_rtl(name, opts):
     cls = _rtl_class()
     # Expected interface: FixedTracker's (init(frame, box), update(frame) ->
     # (ok, box), .last.psr in Q16.16, .last.updated, .last.cycles) and close().
-    ad = ModelAdapter(name, cls(psr_threshold=opts.psr_threshold), psr_scale=1 / 65536,
+    ad = ModelAdapter(name, cls(psr_threshold=opts.psr_threshold), psr_scale=PSR_SCALE,
                       scale=opts.scale_of(name))
     # A failed frame (a timeout, the simulator gone) leaves the co-simulation
     # out of step: waiting up to the timeout on every later frame is no use.

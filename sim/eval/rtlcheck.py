@@ -4,6 +4,8 @@ frames, and its place in results.json."""
 
 import numpy as np
 
+from rtl.spec import timing
+
 from .protocol import HW_FPS, HW_FPS_KEY, RTL_NAME, RTL_REFERENCE
 from .registry import TRACKERS, EvalOptions
 from .scoring import mean_of, score_run
@@ -18,32 +20,13 @@ def _seq_base(name):
 
 def frame_clocks(size):
     """Clocks per frame of the raster the test bench streams at ``size``
-    (4 pixels a clock with blanking), or None.
-
-    The raster is being moved from ``sim.cosim.rtl_run`` to
-    ``rtl.spec.timing``; either place is read, the new one first.
-    """
-    w, h = int(size[0]), int(size[1])
-    try:
-        from rtl.spec.timing import frame_clocks as clocks
-        return clocks(w, h)
-    except Exception:
-        pass
-    try:
-        from ..cosim.rtl_run import _timing
-        h_total, v_total = _timing(w, h)
-    except Exception:
-        return None
-    return h_total * v_total // 4
+    (``rtl.spec.timing.frame_clocks``)."""
+    return timing.frame_clocks(int(size[0]), int(size[1]))
 
 
 def min_frame_clocks():
-    """The bench's least clocks a frame below 1080p (``sim.cosim.rtl_run``)."""
-    try:
-        from ..cosim.rtl_run import MIN_FRAME_CLOCKS
-        return int(MIN_FRAME_CLOCKS)
-    except Exception:
-        return 300_000
+    """The bench's least clocks a frame (``rtl.spec.timing.MIN_FRAME_CLOCKS``)."""
+    return timing.MIN_FRAME_CLOCKS
 
 
 def _box_diff(a, b):
