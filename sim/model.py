@@ -61,10 +61,12 @@ class StepResult:
     psr: int
     updated: bool
     response: np.ndarray = field(repr=False, default=None)
+    psr_frac: int = field(repr=False, default=FixedParams.psr_frac)
 
     @property
     def psr_float(self):
-        return self.psr / 65536.0
+        """The PSR as a number (the register is unsigned Q.psr_frac)."""
+        return self.psr / (1 << self.psr_frac)
 
 
 class _Coef:
@@ -265,7 +267,7 @@ class FixedTracker:
             updated = True
         self.pos = (cx, cy)
         self.frame_size = (fw, fh)
-        self.last = StepResult(cx, cy, dx, dy, peak, psr, updated, r)
+        self.last = StepResult(cx, cy, dx, dy, peak, psr, updated, r, psr_frac=self.params.psr_frac)
         return self.last
 
     def update(self, frame):
