@@ -6,7 +6,9 @@
   cocotbext-axi-driven video path on Verilator (Python on every clock), and
   the HDL video source on Icarus (measured on a 720p frame; speed per clock
   does not depend on the frame size);
-* the bit-exact model's frames per second on 4K frames (tracker time only);
+* the bit-exact model's frames per second of CPU time on 4K frames (tracker
+  steps only), with the compiled kernel (``model_frames_per_s``) and with the
+  numpy models (``model_frames_per_s_numpy``);
 * the hardware's frame rate at ``rtl.spec.timing.CLOCK_HZ`` implied by the
   cycle counts, and the worst-case processing cycles per frame beside that
   frame budget;
@@ -26,17 +28,23 @@ from rtl.spec.timing import CLOCK_HZ, FRAME_CLOCKS_4K as FRAME_CLOCKS
 __all__ = ["main"]
 
 
-def model_speed(frames=20):
+def model_speed(frames=20, kernel=True):
+    """CPU frames per second of the bit-exact model's steps on 4K frames.
+
+    CPU time (``time.process_time``) of ``FixedTracker.step`` alone; the
+    frames are rendered outside the timed region. ``kernel`` chooses the
+    compiled kernel (required) or the numpy models.
+    """
     from sim.model import FixedTracker
     from sim.scenes import DEFAULT_SEQUENCE, get_scene
     scene = get_scene(DEFAULT_SEQUENCE, frames=frames + 1)
-    t = FixedTracker().init(scene.frame(0), scene.box(0))
+    t = FixedTracker(kernel=kernel).init(scene.frame(0), scene.box(0))
     spent = 0.0
     for k in range(1, frames + 1):
         f = scene.frame(k)
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         t.step(f)
-        spent += time.perf_counter() - t0
+        spent += time.process_time() - t0
     return frames / spent
 
 
@@ -64,8 +72,9 @@ def main(argv=None):
 
     print("bench: FFT SQNR ...", flush=True)
     sqnr = table()
-    print("bench: bit-exact model on 4K frames ...", flush=True)
-    model_fps = model_speed()
+    print("bench: bit-exact model on 4K frames (kernel, then numpy models) ...", flush=True)
+    model_fps = model_speed(kernel=True)
+    model_py_fps = model_speed(frames=8, kernel=False)
     print("bench: Verilator, HDL video source, 4K ...", flush=True)
     vf = run_system(sequence="reef_haze", frames=2, simulator="verilator",
                     name="system_verilator")
@@ -82,6 +91,7 @@ def main(argv=None):
         "sim_cycles_per_s": {k: round(v) for k, v in speeds.items()},
         "sim_s_per_4k_frame": {k: round(FRAME_CLOCKS / v, 1) for k, v in speeds.items()},
         "model_frames_per_s": round(model_fps, 2),
+        "model_frames_per_s_numpy": round(model_py_fps, 2),
         "hw_fps_at_148_5mhz": round(CLOCK_HZ / FRAME_CLOCKS, 2),
         "hw_fps_processing_bound": round(CLOCK_HZ / worst, 1),
         "worst_case_cycles_per_frame": worst,
@@ -95,7 +105,8 @@ def main(argv=None):
         print(f"{k:18s} {v:12,.0f} {FRAME_CLOCKS / v:15.1f}")
     if "verilator_fast" in speeds and "verilator_cocotb" in speeds:
         print(f"fast path / cocotbext-axi path: {speeds['verilator_fast'] / speeds['verilator_cocotb']:.1f}x")
-    print(f"bit-exact model: {model_fps:.1f} frames/s on 4K frames (tracker time only)")
+    print(f"bit-exact model: {model_fps:.1f} frames/s CPU on 4K frames with the compiled kernel, "
+          f"{model_py_fps:.1f} with the numpy models ({model_fps / model_py_fps:.1f}x)")
     print(f"hardware at {CLOCK_HZ / 1e6:g} MHz: {res['hw_fps_at_148_5mhz']} frames/s (one 4K60 "
           f"frame is {FRAME_CLOCKS:,} clocks); processing alone would allow {res['hw_fps_processing_bound']} "
           f"frames/s")
