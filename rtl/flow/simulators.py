@@ -10,9 +10,10 @@ import fcntl
 import json
 import os
 import pathlib
+import re
 
 from .build import emit_verilog
-from .tools import SIMULATORS, have_simulator, verilator_env
+from .tools import SIMULATORS, have_simulator, verilator_env, write_if_changed
 
 __all__ = ["ROOT", "BUILD", "emit_verilog", "run_cocotb", "SIMULATORS", "have_simulator",
            "cocotb_params", "build_dir_for"]
@@ -92,6 +93,13 @@ def _build_and_run(*, sources, toplevel, module, simulator, build_name, params, 
         # (-Os for the per-cycle code, -O0 for construction code, which gcc
         # otherwise takes minutes to optimise on designs with many signals).
         build_args += ["-Wno-fatal", "-O3", "--x-assign", "fast", "--x-initial", "fast"]
+        # The runner asks for --public-flat-rw, which makes every signal VPI-writable and
+        # moves all combinational logic into Verilator's input region, re-evaluated on
+        # every eval(): several times slower. The benches touch only the top level's
+        # ports, so only those are made public (a generated configuration file).
+        build_dir.mkdir(parents=True, exist_ok=True)
+        vlt = public_ports_vlt(sources, toplevel, build_dir / "public_ports.vlt")
+        build_args += ["--no-public-flat-rw", str(vlt)]
         if timing:
             build_args += ["--timing", "-CFLAGS", "-std=c++20 -fcoroutines"]
     build_dir.mkdir(parents=True, exist_ok=True)
@@ -111,6 +119,35 @@ def _build_and_run(*, sources, toplevel, module, simulator, build_name, params, 
     assert n_tests > 0, f"no cocotb test ran in {module} on {simulator}"
     assert n_fail == 0, f"{n_fail} of {n_tests} cocotb tests failed in {module} on {simulator}"
     return results
+
+
+_PORT = re.compile(r"\b(?:input|output|inout)\b\s*(?:wire|reg|logic)?\s*(?:signed)?\s*"
+                   r"(?:\[[^\]]*\])?\s*([A-Za-z_][A-Za-z0-9_$]*)")
+
+
+def top_ports(sources, toplevel):
+    """Names of the ports of module ``toplevel`` in the Verilog ``sources``.
+
+    Reads one port name after each ``input``/``output``/``inout`` keyword
+    in the module's text (the style of our flow's output and our benches).
+    """
+    for src in sources:
+        text = pathlib.Path(src).read_text()
+        m = re.search(rf"^\s*module\s+{re.escape(toplevel)}\b(.*?)^\s*endmodule", text,
+                      re.S | re.M)
+        if m:
+            ports = list(dict.fromkeys(_PORT.findall(m.group(1))))
+            if not ports:
+                raise ValueError(f"module {toplevel} in {src} has no ports")
+            return ports
+    raise ValueError(f"module {toplevel} is in none of {[str(s) for s in sources]}")
+
+
+def public_ports_vlt(sources, toplevel, path):
+    """A Verilator configuration file making only ``toplevel``'s ports public."""
+    lines = ["`verilator_config", *(f'public_flat_rw -module "{toplevel}" -var "{p}"'
+                                    for p in top_ports(sources, toplevel))]
+    return write_if_changed(path, "\n".join(lines) + "\n")
 
 
 def build_dir_for(build_name, simulator):
