@@ -44,6 +44,30 @@ def load_groundtruth(path, name=None):
     return np.array(boxes, dtype=np.float64)
 
 
+def _fmt_box(box):
+    return ",".join(f"{float(v):g}" for v in box)
+
+
+#: How a frame with each kind of ground-truth problem is scored (sim/metrics.py).
+_SCORED = {
+    "non-positive size": "its IoU is 0; its centre error is measured from x + w/2, y + h/2",
+    "centre outside the frame": "IoU and centre error against the box as written",
+}
+
+
+def _box_problem(box, w, h):
+    """Why ``box`` (x, y, w, h) is not a box with its centre in a ``w`` x ``h``
+    frame, as ``"kind: detail"``, or None."""
+    x, y, bw, bh = (float(v) for v in box)
+    if bw <= 0 or bh <= 0:
+        return f"non-positive size: box {_fmt_box(box)} (w and h must be > 0)"
+    cx, cy = x + bw / 2, y + bh / 2
+    if not (0 <= cx < w and 0 <= cy < h):
+        return (f"centre outside the frame: box {_fmt_box(box)} has its centre at "
+                f"({cx:g}, {cy:g}), outside the {w}x{h} frame")
+    return None
+
+
 class OtbSequence:
     """A sequence folder.
 
@@ -58,8 +82,17 @@ class OtbSequence:
     ------
     SequenceError
         Missing folder or files, a ground-truth line that does not parse,
-        fewer ground-truth lines than frames, or a first box outside the
-        first frame.
+        fewer ground-truth lines than frames, a first box with a
+        non-positive size or its centre outside the first frame; from
+        :meth:`frame`, an unreadable frame or one of another size than the
+        first.
+
+    Attributes
+    ----------
+    warnings : list of str
+        One line for each later ground-truth box with a non-positive size
+        or its centre outside the frame: the sequence, the line and how the
+        frame is scored.
     """
 
     def __init__(self, root, max_frames=None):
@@ -84,13 +117,20 @@ class OtbSequence:
         att = self.root / "attributes.txt"
         self.attributes = tuple(a.strip() for a in att.read_text().split() if a.strip()) \
             if att.is_file() else ()
+        self.size = None
         first = self.frame(0)
         h, w = first.shape[:2]
-        x, y, bw, bh = self.gt[0]
-        if bw <= 0 or bh <= 0 or not (0 <= x + bw / 2 < w and 0 <= y + bh / 2 < h):
-            raise SequenceError(f"sequence {self.name}: groundtruth_rect.txt line 1: box "
-                                f"{tuple(self.gt[0])} is outside the {w}x{h} frame")
         self.size = (w, h)
+        problem = _box_problem(self.gt[0], w, h)
+        if problem:
+            raise SequenceError(f"sequence {self.name}: groundtruth_rect.txt line 1: {problem}")
+        #: One line for each later ground-truth box that is not a box inside the frame,
+        #: naming the sequence and the line and saying how the frame is scored.
+        self.warnings = [
+            f"sequence {self.name}: groundtruth_rect.txt line {k + 1}: {problem}; "
+            f"scored as given ({_SCORED[problem.split(':')[0]]})"
+            for k in range(1, len(self.gt))
+            if (problem := _box_problem(self.gt[k], w, h))]
 
     def __len__(self):
         return len(self.files)
@@ -101,6 +141,10 @@ class OtbSequence:
         bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
         if bgr is None:
             raise SequenceError(f"sequence {self.name}: frame {path.name} is unreadable")
+        if self.size is not None and (bgr.shape[1], bgr.shape[0]) != self.size:
+            raise SequenceError(f"sequence {self.name}: frame {k + 1} ({path.name}) is "
+                                f"{bgr.shape[1]}x{bgr.shape[0]}, frame 1 is "
+                                f"{self.size[0]}x{self.size[1]}")
         return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
 
     def box(self, k):

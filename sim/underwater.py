@@ -412,6 +412,8 @@ class UnderwaterSequence:
         self.size = (w, h)
         own = tuple(getattr(seq, "attributes", ()))
         self.attributes = own + tuple(a for a in self.transform.attributes if a not in own)
+        self.warnings = [w.replace(f"sequence {seq.name}:", f"sequence {self.name}:", 1)
+                         for w in getattr(seq, "warnings", ())]
 
     def __len__(self):
         return len(self.base)

@@ -43,7 +43,8 @@ def _sequence_meta(outputs, errors):
         evaluated = "trackers" in o
         meta[o["name"]] = dict(group=o["group"], source=o["source"], frames=o.get("frames"),
                                size=o.get("size"), attributes=o.get("attributes", []),
-                               errors=o["errors"], evaluated=evaluated,
+                               errors=o["errors"], warnings=o.get("warnings", []),
+                               evaluated=evaluated,
                                wall_s=o.get("wall_s"))
         if evaluated:
             meta[o["name"]]["ground_truth"] = o["ground_truth"]

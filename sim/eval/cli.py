@@ -296,6 +296,9 @@ def _write_all(results, a):
     except KeyError as e:
         raise EvalError(f"{a.docs}: {e.args[0]}") from None
     print(summary_table(results))
+    for seq in results.get("sequences", {}).values():
+        for w in seq.get("warnings", ()):
+            print(f"warning: {w}", file=sys.stderr)
     for e in results["errors"]:
         print(f"error: {e.splitlines()[0]}", file=sys.stderr)
     print(f"wrote {out / 'results.json'}, {out / 'results.md'} and {len(files)} plots"

@@ -165,7 +165,8 @@ def evaluate_sequence(spec, tracker_names, opts=None, progress=None, raw=False):
         seq = spec.open()
         n = len(seq)
         gt = np.asarray(seq.boxes(), dtype=np.float64)
-        out.update(frames=n, size=list(seq.size), attributes=list(seq.attributes))
+        out.update(frames=n, size=list(seq.size), attributes=list(seq.attributes),
+                   warnings=list(getattr(seq, "warnings", ())))
         if hasattr(seq, "occlusion_fractions"):
             out["occlusion"] = seq.occlusion_fractions()
         frame = seq.frame(0)
