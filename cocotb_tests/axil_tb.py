@@ -27,6 +27,10 @@ from cocotb_tests.tbutil import pauses
 from rtl.axil_regs import AxiLiteRegs, RegFileModel
 from rtl.spec.regmap import ADDR_WIDTH, REGISTERS, by_name
 
+#: Prefix of the slave's interface ``s_axi`` in the emitted Verilog (members
+#: ``s_axi__<name>``; cocotbext-axi joins prefix and signal with ``_``).
+BUS = "s_axi_"
+
 P = cocotb_params()
 SEED = P.get("seed", 1)
 CONSTANTS = P.get("constants", {})
@@ -56,7 +60,7 @@ class AxilTB:
         self.regs = AxiLiteRegs(constants=CONSTANTS)
         self.model = RegFileModel(self.regs)
         cocotb.start_soon(Clock(dut.clk, 10, unit="ns").start())
-        self.master = AxiLiteMaster(AxiLiteBus.from_prefix(dut, "s_axi_ctrl"), dut.clk, dut.rst)
+        self.master = AxiLiteMaster(AxiLiteBus.from_prefix(dut, BUS), dut.clk, dut.rst)
         self.cycle = 0
         self.pulses = []          # (cycle, register, word) of every wo / w1c _clr pulse seen
         self.w1c_low = []         # (cycle, port) where a watched w1c port read 0

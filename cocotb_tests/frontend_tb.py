@@ -36,11 +36,16 @@ from rtl.flow.simulators import cocotb_params
 from cocotb_tests.tbutil import pauses as shared_pauses
 from rtl.stream.box_model import (beats_to_frame, big_window_pixels, draw_box, frame_to_beats,
                                   read_back_window)
-from rtl.stream.frontend import ERROR_COUNTERS, big_layout
-from rtl.stream.frontend_model import (CONTROL_FIELDS, LINE_FIELDS, FrontEndModel,
+from rtl.stream.frontend import ERROR_PORTS, big_layout
+from rtl.stream.frontend_model import (CONTROL_FIELDS, ERROR_NAMES, LINE_FIELDS, FrontEndModel,
                                        default_controls, frame_lines, window_top)
 from rtl.stream.grey_model import grey_model
 from rtl.stream.window_model import clamp_position, extract_window
+
+#: Bus prefixes of the video interfaces in the emitted Verilog: Amaranth names
+#: the members of interface ``s_axis_video`` ``s_axis_video__<member>``, and
+#: cocotbext-axi joins prefix and signal with ``_``.
+S_VIDEO, M_VIDEO = "s_axis_video_", "m_axis_video_"
 
 P = cocotb_params()
 W, H = P.get("win_w", 64), P.get("win_h", 64)
@@ -96,9 +101,9 @@ class TB:
         self.prng = random.Random(seed)
         self.rng = np.random.default_rng(seed)
         cocotb.start_soon(Clock(dut.clk, 10, unit="ns").start())
-        self.source = AxiStreamSource(AxiStreamBus.from_prefix(dut, "s_axis_video"), dut.clk,
+        self.source = AxiStreamSource(AxiStreamBus.from_prefix(dut, S_VIDEO), dut.clk,
                                       dut.rst, byte_lanes=1)
-        self.sink = AxiStreamSink(AxiStreamBus.from_prefix(dut, "m_axis_video"), dut.clk,
+        self.sink = AxiStreamSink(AxiStreamBus.from_prefix(dut, M_VIDEO), dut.clk,
                                   dut.rst, byte_lanes=1)
         for x in (self.source, self.sink):
             x.log.setLevel(logging.WARNING)
@@ -192,7 +197,7 @@ class TB:
                 in_rst = True
                 continue
             in_rst = False
-            if dut.s_axis_video_tvalid.value and dut.s_axis_video_tready.value:
+            if dut.s_axis_video__tvalid.value and dut.s_axis_video__tready.value:
                 self.seen.append({k: int(getattr(dut, k).value) for k in LINE_FIELDS})
                 n += 1
                 if n in sched:
@@ -254,7 +259,7 @@ class TB:
 
     def status(self):
         return {k: int(getattr(self.dut, k).value)
-                for k in ERROR_COUNTERS + ("frame_count", "frame_w", "frame_h", "in_sync")}
+                for k in ERROR_PORTS + ("frame_count", "frame_w", "frame_h", "in_sync")}
 
     async def run(self, segments, idle="none", bp="none", big="always"):
         """Send the segments, wait for everything and check it."""
@@ -316,9 +321,9 @@ class TB:
                                           f"{exp[j] if j < len(exp) else None} "
                                           f"({len(self.big)}/{len(exp)} pixels)"))
         st = self.status()
-        for name in ERROR_COUNTERS:
-            assert st[name] == model.errors[name[4:]], self.msg(f"{name} = {st[name]}, "
-                                                                 f"model {model.errors[name[4:]]}")
+        for name, port in zip(ERROR_NAMES, ERROR_PORTS):
+            assert st[port] == model.errors[name], self.msg(f"{port} = {st[port]}, "
+                                                             f"model {model.errors[name]}")
         got = (st["frame_count"], st["frame_w"], st["frame_h"], st["in_sync"])
         ref = (model.frame_count, model.frame_w, model.frame_h, int(model.in_sync))
         assert got == ref, self.msg(f"frame_count/w/h/in_sync {got}, model {ref}")
@@ -618,8 +623,8 @@ async def reset_mid_frame(dut):
     tb.n_sof = 0
     tb.set_controls(tb.ctls[0])
     drv = cocotb.start_soon(tb.line_driver(tb.line_schedule(segs), lines))
-    s_mon = FlatMonitor(dut, "s_axis_video")
-    m_mon = FlatMonitor(dut, "m_axis_video")
+    s_mon = FlatMonitor(dut, S_VIDEO)
+    m_mon = FlatMonitor(dut, M_VIDEO)
     tb.source.set_pause_generator(pauses("random", tb.prng))
     tb.sink.set_pause_generator(pauses("random", tb.prng))
     mon = cocotb.start_soon(tb.big_monitor("random"))
@@ -666,7 +671,7 @@ async def reset_mid_frame(dut):
     tb.big = bpost
     model = tb.check_model(post_lines, tb.ctls[n_sof:], out_lines, tb.seen[len(pre):])
     st = tb.status()
-    assert st["frame_count"] == 2 and sum(st[n] for n in ERROR_COUNTERS) == 0, \
+    assert st["frame_count"] == 2 and sum(st[n] for n in ERROR_PORTS) == 0, \
         tb.msg(f"after the reset: {st}")
     # the frames after the reset against numpy
     lead = Segment(post_lines[:k], [])
@@ -720,7 +725,7 @@ async def error_counters_saturate_and_clear(dut):
     await RisingEdge(dut.clk)
     dut.clear_errors.value = 0
     await RisingEdge(dut.clk)
-    assert all(int(getattr(dut, n_).value) == 0 for n_ in ERROR_COUNTERS), tb.msg("clear")
+    assert all(int(getattr(dut, n_).value) == 0 for n_ in ERROR_PORTS), tb.msg("clear")
     assert int(dut.frame_count.value) == 2 and int(dut.in_sync.value) == 1
 
 
@@ -738,9 +743,9 @@ async def latency(dut):
         while True:
             await RisingEdge(dut.clk)
             cyc += 1
-            if dut.s_axis_video_tvalid.value and dut.s_axis_video_tready.value:
+            if dut.s_axis_video__tvalid.value and dut.s_axis_video__tready.value:
                 stamps["in"].append(cyc)
-            if dut.m_axis_video_tvalid.value and dut.m_axis_video_tready.value:
+            if dut.m_axis_video__tvalid.value and dut.m_axis_video__tready.value:
                 stamps["out"].append(cyc)
             if dut.big__valid.value and dut.big__ready.value:
                 stamps["big"].append(cyc)
@@ -762,7 +767,7 @@ async def latency(dut):
 async def full_4k_frame(dut):
     """One 3840x2160 frame at full rate (no idle, m_axis and big always
     ready): every output pixel against draw_box, the big window bit-exact,
-    and s_axis_video_tready never falls."""
+    and s_axis_video.tready never falls."""
     fw, fh = 3840, 2160
     tb = TB(dut, SEED + 7000)
     await tb.reset()
@@ -770,7 +775,7 @@ async def full_4k_frame(dut):
 
     async def watch_ready():
         while True:
-            await FallingEdge(dut.s_axis_video_tready)
+            await FallingEdge(dut.s_axis_video__tready)
             if not dut.rst.value:
                 fell.append(1)
 
@@ -793,7 +798,7 @@ async def full_4k_frame(dut):
     await tb.source.wait()
     await tb.drain(len(frames), (fh + 1) * fw // 4)
     mon.cancel()
-    assert not fell, tb.msg(f"s_axis_video_tready fell {len(fell)} times")
+    assert not fell, tb.msg(f"s_axis_video.tready fell {len(fell)} times")
     out = []
     while not tb.sink.empty():
         out.append(tb.sink.recv_nowait(compact=False))
@@ -815,5 +820,5 @@ async def full_4k_frame(dut):
     np.testing.assert_array_equal(win, extract_window(grey, pos[0], pos[1], W, H))
     st = tb.status()
     assert (st["frame_count"], st["frame_w"], st["frame_h"]) == (1, fw, fh), tb.msg(f"{st}")
-    assert sum(st[n] for n in ERROR_COUNTERS) == 0 and tb.pulses["done"] == 1, tb.msg(f"{st}")
+    assert sum(st[n] for n in ERROR_PORTS) == 0 and tb.pulses["done"] == 1, tb.msg(f"{st}")
     assert tb.pulses["eof"] == 1

@@ -7,9 +7,9 @@ whole change.
 
 Bus
 ---
-32-bit data, ``addr_width``-bit byte addresses, flat port names
-``<prefix>awaddr`` ... ``<prefix>rready`` so that Vivado infers the
-interface (no ``awprot``/``arprot``: optional in AXI4-Lite). The low two
+``s_axi``, an :class:`rtl.interfaces.AxiLiteSignature` (flipped): 32-bit
+data, ``addr_width``-bit byte addresses, no ``awprot``/``arprot`` (optional
+in AXI4-Lite); the top level gives it Vivado's flat names. The low two
 address bits are ignored (AXI4-Lite addresses a word; ``WSTRB`` selects the
 bytes).
 
@@ -60,11 +60,12 @@ from amaranth import Cat, Const, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
+from .interfaces import AxiLiteSignature
 from .spec.params import FixedParams, ilog2
 from .spec.regmap import ADDR_WIDTH, REGISTERS, Register
 from .unused import mark_unused
 
-__all__ = ["AxiLiteRegs", "RegFileModel", "CONSTANT_REGISTERS", "config_constants", "AXI_PORTS",
+__all__ = ["AxiLiteRegs", "RegFileModel", "CONSTANT_REGISTERS", "config_constants",
            "RESP_OKAY", "RESP_SLVERR"]
 
 #: Registers whose fields are always constants (never an input port).
@@ -72,16 +73,6 @@ CONSTANT_REGISTERS = ("ID", "CONFIG")
 
 RESP_OKAY = 0b00
 RESP_SLVERR = 0b10
-
-#: AXI4-Lite signals: name -> (direction seen from the slave, width or None
-#: for the address width).
-AXI_PORTS = {
-    "awaddr": (In, None), "awvalid": (In, 1), "awready": (Out, 1),
-    "wdata": (In, 32), "wstrb": (In, 4), "wvalid": (In, 1), "wready": (Out, 1),
-    "bresp": (Out, 2), "bvalid": (Out, 1), "bready": (In, 1),
-    "araddr": (In, None), "arvalid": (In, 1), "arready": (Out, 1),
-    "rdata": (Out, 32), "rresp": (Out, 2), "rvalid": (Out, 1), "rready": (In, 1),
-}
 
 _IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 
@@ -114,12 +105,11 @@ class AxiLiteRegs(wiring.Component):
     Parameters
     ----------
     registers : sequence of Register
-        The map (default :data:`rtl.spec.regmap.REGISTERS`); offsets must be
-        distinct and below ``2**addr_width``.
+        The map (default :data:`rtl.spec.regmap.REGISTERS`, the map of the
+        default parameters; :func:`rtl.spec.regmap.registers` gives it for
+        others); offsets must be distinct and below ``2**addr_width``.
     addr_width : int
         Byte address width of ``awaddr``/``araddr``, 3 to 32.
-    prefix : str
-        Prefix of every AXI port name, e.g. ``"s_axi_ctrl_"``.
     constants : dict or None
         ``{register: {field: value}}`` for read-only constants, e.g. the
         ``CONFIG`` fields (see :func:`config_constants`). Registers must be
@@ -127,14 +117,13 @@ class AxiLiteRegs(wiring.Component):
 
     Attributes
     ----------
-    <prefix>awaddr ... <prefix>rready
+    s_axi : In(AxiLiteSignature(addr_width))
         The AXI4-Lite slave (see the module docstring).
     <register>_<field>, <register>_<field>_set, <register>_<field>_clr
         Field ports by access kind (see the module docstring).
     """
 
-    def __init__(self, registers=REGISTERS, addr_width=ADDR_WIDTH, prefix="s_axi_ctrl_", *,
-                 constants=None):
+    def __init__(self, registers=REGISTERS, addr_width=ADDR_WIDTH, *, constants=None):
         registers = self._check_registers(registers)
         if not isinstance(addr_width, int) or isinstance(addr_width, bool):
             raise TypeError(f"addr_width={addr_width!r} must be an int")
@@ -144,19 +133,11 @@ class AxiLiteRegs(wiring.Component):
             if r.offset >= 1 << addr_width:
                 raise ValueError(f"register {r.name} at {r.offset:#x} is outside the "
                                  f"{addr_width}-bit address space (addr_width={addr_width})")
-        if not isinstance(prefix, str):
-            raise TypeError(f"prefix={prefix!r} must be a str")
-        if not _IDENT.match(prefix + "x"):
-            raise ValueError(f"prefix={prefix!r} must start with a letter and contain only "
-                             f"letters, digits and underscores")
         self._registers = registers
         self._addr_width = addr_width
-        self._prefix = prefix
         self._constants = self._check_constants(registers, constants)
 
-        members = {}
-        for name, (direction, width) in AXI_PORTS.items():
-            members[prefix + name] = direction(addr_width if width is None else width)
+        members = {"s_axi": In(AxiLiteSignature(addr_width))}
         self._ports = {}     # (register, field) -> port name
         for r in registers:
             for f in r.fields:
@@ -173,7 +154,7 @@ class AxiLiteRegs(wiring.Component):
                 for n in new:
                     if n in members:
                         raise ValueError(f"port name {n!r} of register {r.name} field {f.name} "
-                                         f"is already taken (AXI port or another field)")
+                                         f"is already taken (the bus or another field)")
                     if not _IDENT.match(n):
                         raise ValueError(f"register {r.name} field {f.name}: port name {n!r} "
                                          f"is not an identifier")
@@ -258,10 +239,6 @@ class AxiLiteRegs(wiring.Component):
     def addr_width(self):
         return self._addr_width
 
-    @property
-    def prefix(self):
-        return self._prefix
-
     def port_name(self, register, field):
         """Name of the field's port (the ``Out`` one for ``w1c``); ``None``
         for a constant."""
@@ -277,17 +254,13 @@ class AxiLiteRegs(wiring.Component):
                 return self._constants.get((register, field), f.reset)
         raise KeyError(f"no register {register!r}")
 
-    def axi(self, name):
-        """The AXI port ``name`` (without the prefix)."""
-        return getattr(self, self._prefix + name)
-
     # -- elaboration -----------------------------------------------------------
 
     def elaborate(self, platform):
         m = Module()
-        a = self.axi
+        bus = self.s_axi
         # AXI4-Lite addresses a word: the byte-lane bits are ignored
-        mark_unused(m, "byte_lane", a("awaddr")[:2], a("araddr")[:2])
+        mark_unused(m, "byte_lane", bus.awaddr[:2], bus.araddr[:2])
 
         # -- write channel: AW and W each park in a holding register
         aw_full = Signal()
@@ -296,29 +269,29 @@ class AxiLiteRegs(wiring.Component):
         w_full = Signal()
         w_data = Signal(32)
         w_strb = Signal(4)
-        m.d.comb += [a("awready").eq(~aw_full), a("wready").eq(~w_full)]
-        with m.If(a("awvalid") & ~aw_full):
+        m.d.comb += [bus.awready.eq(~aw_full), bus.wready.eq(~w_full)]
+        with m.If(bus.awvalid & ~aw_full):
             m.d.sync += aw_full.eq(1)
-            with m.Switch(a("awaddr")[2:]):
+            with m.Switch(bus.awaddr[2:]):
                 for i, r in enumerate(self._registers):
                     with m.Case(r.offset >> 2):
                         m.d.sync += aw_hit.eq(1 << i)
                 with m.Default():
                     m.d.sync += aw_hit.eq(0)
-        with m.If(a("wvalid") & ~w_full):
-            m.d.sync += [w_full.eq(1), w_data.eq(a("wdata")), w_strb.eq(a("wstrb"))]
+        with m.If(bus.wvalid & ~w_full):
+            m.d.sync += [w_full.eq(1), w_data.eq(bus.wdata), w_strb.eq(bus.wstrb)]
 
         do_write = Signal()
-        m.d.comb += do_write.eq(aw_full & w_full & (~a("bvalid") | a("bready")))
+        m.d.comb += do_write.eq(aw_full & w_full & (~bus.bvalid | bus.bready))
         hit_any = Signal()
         byte_mask = Cat(w_strb[i].replicate(8) for i in range(4))
         wr_mask = Signal(32)     # the bits this write may change
         m.d.comb += wr_mask.eq(Mux(do_write, byte_mask, 0))
         with m.If(do_write):
-            m.d.sync += [aw_full.eq(0), w_full.eq(0), a("bvalid").eq(1),
-                         a("bresp").eq(Mux(hit_any, RESP_OKAY, RESP_SLVERR))]
-        with m.Elif(a("bready")):
-            m.d.sync += a("bvalid").eq(0)
+            m.d.sync += [aw_full.eq(0), w_full.eq(0), bus.bvalid.eq(1),
+                         bus.bresp.eq(Mux(hit_any, RESP_OKAY, RESP_SLVERR))]
+        with m.Elif(bus.bready):
+            m.d.sync += bus.bvalid.eq(0)
 
         m.d.comb += hit_any.eq(aw_hit.any())
 
@@ -353,17 +326,17 @@ class AxiLiteRegs(wiring.Component):
             words[r.offset >> 2] = self._word(parts)
 
         # -- read channel: one response at a time, sampled at the AR handshake
-        m.d.comb += a("arready").eq(~a("rvalid"))
-        with m.If(a("arvalid") & ~a("rvalid")):
-            m.d.sync += a("rvalid").eq(1)
-            with m.Switch(a("araddr")[2:]):
+        m.d.comb += bus.arready.eq(~bus.rvalid)
+        with m.If(bus.arvalid & ~bus.rvalid):
+            m.d.sync += bus.rvalid.eq(1)
+            with m.Switch(bus.araddr[2:]):
                 for index, word in words.items():
                     with m.Case(index):
-                        m.d.sync += [a("rdata").eq(word), a("rresp").eq(RESP_OKAY)]
+                        m.d.sync += [bus.rdata.eq(word), bus.rresp.eq(RESP_OKAY)]
                 with m.Default():
-                    m.d.sync += [a("rdata").eq(0), a("rresp").eq(RESP_SLVERR)]
-        with m.Elif(a("rready")):
-            m.d.sync += a("rvalid").eq(0)
+                    m.d.sync += [bus.rdata.eq(0), bus.rresp.eq(RESP_SLVERR)]
+        with m.Elif(bus.rready):
+            m.d.sync += bus.rvalid.eq(0)
         return m
 
     @staticmethod

@@ -6,8 +6,9 @@ Hc imaginary), each true dual port:
 * port A (``sync``): the PL's single read/write port, one address for all
   five memories (``pl_addr``); read data one clock after the address,
   writes per memory (``pl_we_*``);
-* port B (``coef`` domain, clocked by ``bram_coef_clk``): the Xilinx
-  ``BRAM_PORTB`` signals of an AXI BRAM Controller, 32-bit, byte address,
+* port B (``coef`` domain, which the top level clocks with
+  ``bram_coef_clk``): ``bram``, the Xilinx ``BRAM_PORTB`` of an AXI BRAM
+  Controller (:class:`rtl.interfaces.BramPortSignature`), 32-bit, byte address,
   one clock read latency, in the layout of ``rtl/spec/layout.py``: byte
   ``64*k + 8*part + 4*half``. Parts 0-2 (A, B) are read/write with byte
   enables; parts 4-5 (Hc) are read-only; everything else reads 0; ``rst``
@@ -23,6 +24,7 @@ from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
+from .interfaces import BramPortSignature
 from .spec.params import FixedParams
 from .unused import mark_unused
 from rtl.spec.layout import PART_A_IM, PART_A_RE, PART_B, PART_H_IM, PART_H_RE, coef_aperture
@@ -40,19 +42,23 @@ class CoefStore(wiring.Component):
     Parameters
     ----------
     params : FixedParams
+
+    Attributes
+    ----------
+    bram : In(BramPortSignature(32, clock=False))
+        The PS port (``coef`` domain).
+    pl_addr, pl_rd_<part>, pl_wd_<part>, pl_we_<part>
+        The PL port (``sync``), ``<part>`` in :data:`PARTS`.
     """
 
     def __init__(self, params=None):
         self.params = p = params or FixedParams()
+        if not isinstance(p, FixedParams):
+            raise TypeError(f"params must be FixedParams, got {type(p).__name__}")
         self._abits = (coef_aperture(p) - 1).bit_length()
         sig = {
             "pl_addr": In(range(p.n_coef)),
-            "bram_coef_addr": In(32),
-            "bram_coef_din": In(32),
-            "bram_coef_dout": Out(32),
-            "bram_coef_en": In(1),
-            "bram_coef_we": In(4),
-            "bram_coef_rst": In(1),
+            "bram": In(BramPortSignature(32, clock=False)),
         }
         for name, _, _ in PARTS:
             sig[f"pl_rd_{name}"] = Out(signed(p.coef_width))
@@ -70,7 +76,8 @@ class CoefStore(wiring.Component):
         p = self.params
         n = p.n_coef
         kb = (n - 1).bit_length()
-        addr = self.bram_coef_addr
+        ps = self.bram
+        addr = ps.addr
         k = addr[6:6 + kb]
         part = addr[3:6]
         half = addr[2]
@@ -81,9 +88,9 @@ class CoefStore(wiring.Component):
         sel_part = Signal(3)
         sel_half = Signal()
         sel_ok = Signal()
-        m.d.coef += [sel_part.eq(Mux(self.bram_coef_en, part, sel_part)),
-                     sel_half.eq(Mux(self.bram_coef_en, half, sel_half)),
-                     sel_ok.eq(Mux(self.bram_coef_en, in_range, sel_ok))]
+        m.d.coef += [sel_part.eq(Mux(ps.en, part, sel_part)),
+                     sel_half.eq(Mux(ps.en, half, sel_half)),
+                     sel_ok.eq(Mux(ps.en, in_range, sel_ok))]
         ps_data = {}
         for name, pnum, writable in PARTS:
             mem = Memory(shape=p.coef_width, depth=n, init=[])
@@ -95,23 +102,21 @@ class CoefStore(wiring.Component):
                          pl_w.en.eq(getattr(self, f"pl_we_{name}")),
                          getattr(self, f"pl_rd_{name}").eq(pl_r.data)]
             ps_r = mem.read_port(domain="coef")
-            m.d.comb += [ps_r.addr.eq(k), ps_r.en.eq(self.bram_coef_en)]
+            m.d.comb += [ps_r.addr.eq(k), ps_r.en.eq(ps.en)]
             ps_data[pnum] = ps_r.data
             if writable:
                 ps_w = mem.write_port(domain="coef", granularity=8)
-                sel = self.bram_coef_en & (part == pnum) & in_range
+                sel = ps.en & (part == pnum) & in_range
                 m.d.comb += [
                     ps_w.addr.eq(k),
-                    ps_w.data.eq(Cat(self.bram_coef_din, self.bram_coef_din)),
-                    ps_w.en.eq(Mux(sel, Mux(half, Cat(C(0, 4), self.bram_coef_we),
-                                            Cat(self.bram_coef_we, C(0, 4))), 0)),
+                    ps_w.data.eq(Cat(ps.din, ps.din)),
+                    ps_w.en.eq(Mux(sel, Mux(half, Cat(C(0, 4), ps.we), Cat(ps.we, C(0, 4))), 0)),
                 ]
         word = Signal(p.coef_width)
         with m.Switch(sel_part):
             for pnum, data in ps_data.items():
                 with m.Case(pnum):
                     m.d.comb += word.eq(data)
-        m.d.comb += self.bram_coef_dout.eq(
-            Mux(self.bram_coef_rst | ~sel_ok, 0, Mux(sel_half, word[32:], word[:32])))
+        m.d.comb += ps.dout.eq(Mux(ps.rst | ~sel_ok, 0, Mux(sel_half, word[32:], word[:32])))
         return m
 

@@ -35,12 +35,12 @@ from amaranth.lib.wiring import In, Out
 from .cmul import CorrelationMultiplier
 from .coef_store import CoefStore
 from .fft.fft2d import FFT2D
-from .spec.params import FixedParams
+from .spec.params import X_WIDTH, Y_WIDTH, FixedParams
 from .patch_store import PatchStore
 from .peak import PeakPsr
 from .preproc import Preprocessor
 from .update import UpdateUnit
-from .window_reader import COORD, WindowReader
+from .window_reader import COORD, FH_WIDTH, FW_WIDTH, WindowReader
 
 __all__ = ["TrackerCore", "big_layout"]
 
@@ -57,10 +57,27 @@ class TrackerCore(wiring.Component):
     Parameters
     ----------
     params : FixedParams
+
+    Attributes
+    ----------
+    big : In(stream.Signature(big_layout(params)))
+        The front end's big-window pixels; ``big_done``, ``big_abort``,
+        ``frame_w``, ``frame_h``, ``sof``, ``in_sync`` come with them.
+    capture, pos_x, pos_y : Out
+        To the front end.
+    bram_coef, bram_patch : In(BramPortSignature(32, clock=False))
+        The PS's BRAM ports of :class:`CoefStore` and :class:`PatchStore`
+        (domains ``coef`` and ``patch``).
+
+    Coordinates and frame sizes are ``X_WIDTH`` and ``Y_WIDTH`` bits wide
+    (:mod:`rtl.spec.params`); the other ports are the register file's
+    controls, status and events.
     """
 
     def __init__(self, params=None):
         self.params = p = params or FixedParams()
+        if not isinstance(p, FixedParams):
+            raise TypeError(f"params must be FixedParams, got {type(p).__name__}")
         self.reader = WindowReader(p)
         self.pre = Preprocessor(p)
         self.fft = FFT2D(p.win_w, p.win_h, width=p.fft_width, twiddle_width=p.twiddle_width,
@@ -76,16 +93,16 @@ class TrackerCore(wiring.Component):
             "big": In(stream.Signature(big_layout(p))),
             "big_done": In(1),
             "big_abort": In(1),
-            "frame_w": In(13), "frame_h": In(12),
+            "frame_w": In(X_WIDTH), "frame_h": In(Y_WIDTH),
             "sof": In(1),
             "in_sync": In(1),
             # to the video front end
             "capture": Out(1),
-            "pos_x": Out(13), "pos_y": Out(12),
+            "pos_x": Out(X_WIDTH), "pos_y": Out(Y_WIDTH),
             # control (registers)
             "operate": In(1), "track": In(1), "update": In(1),
             "cmd_capture_patch": In(1), "cmd_h_from_ps": In(1), "cmd_start_at_init": In(1),
-            "init_x": In(13), "init_y": In(12),
+            "init_x": In(X_WIDTH), "init_y": In(Y_WIDTH),
             "psr_threshold": In(p.psr_width),
             # status (registers)
             "busy": Out(1), "patch_ready": Out(1), "h_ready": Out(1), "updated": Out(1),
@@ -94,11 +111,9 @@ class TrackerCore(wiring.Component):
             "ev_fft_overflow": Out(1), "ev_cmul_overflow": Out(1), "ev_coef_saturated": Out(1),
             "ev_div_by_zero": Out(1), "ev_pre_overflow": Out(1), "ev_overrun": Out(1),
             "ev_fft_framing": Out(1),
-            # PS BRAM ports
-            "bram_coef_addr": In(32), "bram_coef_din": In(32), "bram_coef_dout": Out(32),
-            "bram_coef_en": In(1), "bram_coef_we": In(4), "bram_coef_rst": In(1),
-            "bram_patch_addr": In(32), "bram_patch_din": In(32), "bram_patch_dout": Out(32),
-            "bram_patch_en": In(1), "bram_patch_we": In(4), "bram_patch_rst": In(1),
+            # PS BRAM ports: the stores' own, passed through
+            "bram_coef": self.coef.signature.members["bram"],
+            "bram_patch": self.patch.signature.members["bram"],
         })
 
     def elaborate(self, platform):
@@ -115,11 +130,8 @@ class TrackerCore(wiring.Component):
         m.submodules.patch = ps = self.patch
 
         # -- PS ports ---------------------------------------------------------
-        for name in ("addr", "din", "en", "we", "rst"):
-            m.d.comb += [getattr(cs, f"bram_coef_{name}").eq(getattr(self, f"bram_coef_{name}")),
-                         getattr(ps, f"bram_patch_{name}").eq(getattr(self, f"bram_patch_{name}"))]
-        m.d.comb += [self.bram_coef_dout.eq(cs.bram_coef_dout),
-                     self.bram_patch_dout.eq(ps.bram_patch_dout)]
+        wiring.connect(m, wiring.flipped(self.bram_coef), cs.bram)
+        wiring.connect(m, wiring.flipped(self.bram_patch), ps.bram)
 
         # -- big-window buffer: written by the front end, read by the reader --
         big = Memory(shape=8, depth=p.big_w * p.big_h, init=[])
@@ -139,8 +151,8 @@ class TrackerCore(wiring.Component):
         pos_y = Signal(signed(COORD))
         cap_x = Signal(signed(COORD))    # position the captured big window is centred on
         cap_y = Signal(signed(COORD))
-        fw = Signal(14)
-        fh = Signal(13)
+        fw = Signal(FW_WIDTH)
+        fh = Signal(FH_WIDTH)
         m.d.comb += [self.pos_x.eq(pos_x), self.pos_y.eq(pos_y)]
         with m.If(self.big.valid & self.big.payload.first):
             m.d.sync += [cap_x.eq(pos_x), cap_y.eq(pos_y), fw.eq(self.frame_w), fh.eq(self.frame_h)]
@@ -178,8 +190,6 @@ class TrackerCore(wiring.Component):
         ]
 
         # -- sequencer ----------------------------------------------------------
-        IDLE, T_READ2, T_WAIT, U_READ2, U_WAIT, P_COPY, DERIVE, FINISH = range(8)
-        st = Signal(range(8))
         patch_pending = Signal()
         captured = Signal()      # a complete big window waits for processing
         new_x = Signal(signed(COORD))
@@ -187,8 +197,6 @@ class TrackerCore(wiring.Component):
         cyc = Signal(32)
         counting = Signal()
         do_update = Signal()
-        m.d.comb += self.busy.eq((st != IDLE) | captured)
-        m.d.comb += self.capture.eq(~self.busy & (self.operate | patch_pending) & self.in_sync)
 
         with m.If(self.cmd_capture_patch):
             m.d.sync += [patch_pending.eq(1), self.patch_ready.eq(0)]
@@ -203,42 +211,34 @@ class TrackerCore(wiring.Component):
             m.d.comb += [rd.start.eq(1), rd.cx.eq(cx), rd.cy.eq(cy), rd.bx.eq(cap_x - W),
                          rd.by.eq(cap_y - H), rd.fw.eq(fw), rd.fh.eq(fh), rd.patch.eq(patch)]
 
-        # patch copy: the reader's pixels go to the patch store in order
         patch_idx = Signal(range(p.patch_w * p.patch_h))
-        patch_mode = st == P_COPY
-        with m.If(patch_mode):
-            m.d.comb += [pre.i.valid.eq(0), rd.o.ready.eq(1),
-                         ps.pl_we.eq(rd.o.valid), ps.pl_addr.eq(patch_idx),
-                         ps.pl_data.eq(rd.o.payload.grey)]
-            with m.If(rd.o.valid):
-                m.d.sync += patch_idx.eq(patch_idx + 1)
-
         fft_in_last = fft.i.valid & fft.i.ready & fft.i.payload.last
         fft_out_last = fft.o.valid & fft.o.ready & fft.o.payload.last
         thr_ok = (self.psr_threshold == 0) | (pk.psr >= self.psr_threshold)
 
-        with m.Switch(st):
-            with m.Case(IDLE):
+        with m.FSM(name="seq") as seq:
+            with m.State("IDLE"):
                 with m.If(captured & patch_pending):
                     start_reader(cap_x, cap_y, patch=1)
-                    m.d.sync += [st.eq(P_COPY), patch_idx.eq(0), captured.eq(0),
-                                 patch_pending.eq(0)]
+                    m.d.sync += [patch_idx.eq(0), captured.eq(0), patch_pending.eq(0)]
+                    m.next = "P_COPY"
                 with m.Elif(captured & self.operate):
                     start_reader(cap_x, cap_y)
-                    m.d.sync += [st.eq(T_READ2), in_sel.eq(0), out_sel.eq(OUT_CMUL),
-                                 captured.eq(0), cyc.eq(0), counting.eq(1)]
+                    m.d.sync += [in_sel.eq(0), out_sel.eq(OUT_CMUL), captured.eq(0), cyc.eq(0),
+                                 counting.eq(1)]
+                    m.next = "T_READ2"
                 with m.Elif(captured):
                     m.d.sync += captured.eq(0)     # nothing to do with this frame
                 with m.Elif(self.cmd_h_from_ps):
                     m.d.comb += up.start_derive.eq(1)
-                    m.d.sync += st.eq(DERIVE)
-            with m.Case(T_READ2):
+                    m.next = "DERIVE"
+            with m.State("T_READ2"):
                 # second pass of the same window; the preprocessor holds it
                 # until its statistics are ready
                 with m.If(~rd.busy):
                     start_reader(cap_x, cap_y)
-                    m.d.sync += st.eq(T_WAIT)
-            with m.Case(T_WAIT):
+                    m.next = "T_WAIT"
+            with m.State("T_WAIT"):
                 with m.If(fft_in_last & ~in_sel):
                     m.d.sync += in_sel.eq(1)
                 with m.If(fft_out_last & (out_sel == OUT_CMUL)):
@@ -251,31 +251,46 @@ class TrackerCore(wiring.Component):
                     m.d.sync += [new_x.eq(cx), new_y.eq(cy), self.peak.eq(pk.peak),
                                  self.psr.eq(pk.psr)]
                     with m.If(self.update & thr_ok):
-                        m.d.sync += [st.eq(U_READ2), do_update.eq(1), in_sel.eq(0),
-                                     out_sel.eq(OUT_UPD)]
+                        m.d.sync += [do_update.eq(1), in_sel.eq(0), out_sel.eq(OUT_UPD)]
                         m.d.comb += up.start_update.eq(1)
                         start_reader(cx, cy)
+                        m.next = "U_READ2"
                     with m.Else():
-                        m.d.sync += [st.eq(FINISH), do_update.eq(0)]
-            with m.Case(U_READ2):
+                        m.d.sync += do_update.eq(0)
+                        m.next = "FINISH"
+            with m.State("U_READ2"):
                 with m.If(~rd.busy):
                     start_reader(new_x, new_y)
-                    m.d.sync += st.eq(U_WAIT)
-            with m.Case(U_WAIT):
+                    m.next = "U_WAIT"
+            with m.State("U_WAIT"):
                 with m.If(up.done):
-                    m.d.sync += st.eq(FINISH)
-            with m.Case(P_COPY):
+                    m.next = "FINISH"
+            with m.State("P_COPY"):
+                # the reader's pixels go to the patch store in order, not
+                # to the preprocessor
+                m.d.comb += [pre.i.valid.eq(0), rd.o.ready.eq(1),
+                             ps.pl_we.eq(rd.o.valid), ps.pl_addr.eq(patch_idx),
+                             ps.pl_data.eq(rd.o.payload.grey)]
+                with m.If(rd.o.valid):
+                    m.d.sync += patch_idx.eq(patch_idx + 1)
                 with m.If(rd.o.valid & rd.o.payload.last):
-                    m.d.sync += [st.eq(IDLE), self.patch_ready.eq(1)]
+                    m.d.sync += self.patch_ready.eq(1)
                     m.d.comb += self.ev_patch_done.eq(1)
-            with m.Case(DERIVE):
+                    m.next = "IDLE"
+            with m.State("DERIVE"):
                 with m.If(up.done):
-                    m.d.sync += [st.eq(IDLE), self.h_ready.eq(1)]
+                    m.d.sync += self.h_ready.eq(1)
                     m.d.comb += self.ev_h_done.eq(1)
-            with m.Case(FINISH):
+                    m.next = "IDLE"
+            with m.State("FINISH"):
                 m.d.sync += [pos_x.eq(new_x), pos_y.eq(new_y), self.updated.eq(do_update),
-                             self.cycles.eq(cyc), counting.eq(0), st.eq(IDLE)]
+                             self.cycles.eq(cyc), counting.eq(0)]
                 m.d.comb += self.ev_frame_done.eq(1)
+                m.next = "IDLE"
+        m.d.comb += [
+            self.busy.eq(~seq.ongoing("IDLE") | captured),
+            self.capture.eq(~self.busy & (self.operate | patch_pending) & self.in_sync),
+        ]
 
         # a frame went by without a capture although the tracker was running
         # at its start: the core was still busy when that frame's window began
@@ -300,6 +315,6 @@ class TrackerCore(wiring.Component):
             self.ev_pre_overflow.eq(pre.overflow),
             # the FFT's flags are sticky; they have set the status register by
             # the end of the frame, so clear them for the next one
-            fft.clear.eq(st == FINISH),
+            fft.clear.eq(seq.ongoing("FINISH")),
         ]
         return m

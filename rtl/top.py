@@ -24,16 +24,22 @@ from amaranth.lib.wiring import In, Out
 
 from .axil_regs import AxiLiteRegs, config_constants
 from .core import TrackerCore
+from .interfaces import BramPortSignature, connect_flat, flat_members
 from .spec.params import FixedParams
+from .spec.regmap import FRAMING_ERRORS, registers
 from .stream.frontend import VideoFrontEnd
 
 __all__ = ["MosseTracker"]
 
-
-def _members(component, prefixes):
-    """The signature members of ``component`` whose names start with ``prefixes``."""
-    return {name: member for name, member in component.signature.members.items()
-            if name.startswith(prefixes)}
+#: The flat Vivado names of the interfaces: prefix -> (sub-component, its interface).
+_EDGE = {
+    "s_axis_video_": ("frontend", "s_axis_video"),
+    "m_axis_video_": ("frontend", "m_axis_video"),
+    "s_axi_ctrl_": ("regs", "s_axi"),
+}
+#: The PS's BRAM ports ``bram_<name>_*``: the core's ``bram_<name>``, in front of
+#: its store ``core.<name>``.
+_BRAMS = ("patch", "coef")
 
 
 class MosseTracker(wiring.Component):
@@ -44,6 +50,11 @@ class MosseTracker(wiring.Component):
     params : FixedParams
     max_width, max_height : int
         Largest frame the front end accepts (elaboration-time).
+
+    The register file resets to the parameters (``GREY_WEIGHTS`` to
+    ``params.grey_weights``, see :func:`rtl.spec.regmap.registers`), so that
+    the gateware after reset computes what :class:`sim.model.FixedTracker`
+    with the same parameters does.
     """
 
     def __init__(self, params=None, *, max_width=4096, max_height=2160):
@@ -53,16 +64,17 @@ class MosseTracker(wiring.Component):
         self.frontend = VideoFrontEnd(max_width=max_width, max_height=max_height,
                                       win_w=p.win_w, win_h=p.win_h)
         self.core = TrackerCore(p)
-        self.regs = AxiLiteRegs(constants=config_constants(p))
-        # the edge interfaces are the sub-components' own ports, passed through
+        self.regs = AxiLiteRegs(registers(p), constants=config_constants(p))
+        # the edge interfaces are the sub-components' own, flattened to
+        # Vivado's names; the BRAM ports decode their aperture only and add
+        # the clock of their domain
         sig = {"aclk": In(1), "aresetn": In(1)}
-        sig.update(_members(self.frontend, ("s_axis_video_", "m_axis_video_")))
-        sig.update(_members(self.regs, ("s_axi_ctrl_",)))
+        for prefix, (sub, iface) in _EDGE.items():
+            sig.update(flat_members(prefix, getattr(self, sub).signature.members[iface]))
         sig["irq"] = Out(1)
-        for b, bits in (("patch", self.core.patch.address_bits), ("coef", self.core.coef.address_bits)):
-            sig.update({f"bram_{b}_addr": In(bits), f"bram_{b}_clk": In(1),
-                        f"bram_{b}_din": In(32), f"bram_{b}_dout": Out(32),
-                        f"bram_{b}_en": In(1), f"bram_{b}_we": In(4), f"bram_{b}_rst": In(1)})
+        for b in _BRAMS:
+            bits = getattr(self.core, b).address_bits
+            sig.update(flat_members(f"bram_{b}_", In(BramPortSignature(bits))))
         super().__init__(sig)
 
     def elaborate(self, platform):
@@ -73,35 +85,27 @@ class MosseTracker(wiring.Component):
         m.d.comb += [sync.clk.eq(self.aclk), sync.rst.eq(~self.aresetn),
                      coef.clk.eq(self.bram_coef_clk), patch.clk.eq(self.bram_patch_clk)]
 
-        regs = self.regs
+        regs, fe, core = self.regs, self.frontend, self.core
         soft = Signal()
         m.d.comb += soft.eq(regs.command_soft_reset)
         m.submodules.regs = regs
-        m.submodules.frontend = fe = ResetInserter({"sync": soft})(self.frontend)
-        m.submodules.core = core = ResetInserter({"sync": soft})(self.core)
-        fe, core = self.frontend, self.core
+        m.submodules.frontend = ResetInserter({"sync": soft})(fe)
+        m.submodules.core = ResetInserter({"sync": soft})(core)
 
-        # -- video ---------------------------------------------------------------
-        for name in ("tdata", "tvalid", "tuser", "tlast"):
-            m.d.comb += getattr(fe, f"s_axis_video_{name}").eq(getattr(self, f"s_axis_video_{name}"))
-            m.d.comb += getattr(self, f"m_axis_video_{name}").eq(getattr(fe, f"m_axis_video_{name}"))
-        m.d.comb += [self.s_axis_video_tready.eq(fe.s_axis_video_tready),
-                     fe.m_axis_video_tready.eq(self.m_axis_video_tready)]
+        # -- the edge: video, AXI4-Lite, BRAM ports ---------------------------------
+        for prefix, (sub, iface) in _EDGE.items():
+            connect_flat(m, self, prefix, getattr(getattr(self, sub), iface))
+        for b in _BRAMS:
+            connect_flat(m, self, f"bram_{b}_", getattr(core, f"bram_{b}"))
 
-        # -- AXI4-Lite -------------------------------------------------------------
-        for name in ("awaddr", "awvalid", "wdata", "wstrb", "wvalid", "bready", "araddr",
-                     "arvalid", "rready"):
-            m.d.comb += getattr(regs, f"s_axi_ctrl_{name}").eq(getattr(self, f"s_axi_ctrl_{name}"))
-        for name in ("awready", "wready", "bresp", "bvalid", "arready", "rdata", "rresp", "rvalid"):
-            m.d.comb += getattr(self, f"s_axi_ctrl_{name}").eq(getattr(regs, f"s_axi_ctrl_{name}"))
+        self._frontend_links(m)
+        self._register_links(m)
+        return m
 
-        # -- BRAM ports --------------------------------------------------------------
-        for b in ("patch", "coef"):
-            for name in ("addr", "din", "en", "we", "rst"):
-                m.d.comb += getattr(core, f"bram_{b}_{name}").eq(getattr(self, f"bram_{b}_{name}"))
-            m.d.comb += getattr(self, f"bram_{b}_dout").eq(getattr(core, f"bram_{b}_dout"))
-
-        # -- front end <-> core ---------------------------------------------------------
+    def _frontend_links(self, m):
+        """The front end's big-window stream and status to the core, its
+        controls from the core and the registers."""
+        regs, fe, core = self.regs, self.frontend, self.core
         wiring.connect(m, fe.big, core.big)
         m.d.comb += [
             core.big_done.eq(fe.big_done), core.big_abort.eq(fe.big_abort),
@@ -118,7 +122,10 @@ class MosseTracker(wiring.Component):
             fe.clear_errors.eq(regs.flags_framing_clr),
         ]
 
-        # -- registers <-> core -------------------------------------------------------
+    def _register_links(self, m):
+        """Controls from the registers to the core; status, events and the
+        framing error counters into the registers; the interrupt."""
+        regs, fe, core = self.regs, self.frontend, self.core
         m.d.comb += [
             core.operate.eq(regs.control_operate), core.track.eq(regs.control_track),
             core.update.eq(regs.control_update),
@@ -135,8 +142,6 @@ class MosseTracker(wiring.Component):
             regs.peak_value.eq(core.peak), regs.psr_value.eq(core.psr),
             regs.cycles_count.eq(core.cycles),
             regs.frame_size_width.eq(fe.frame_w), regs.frame_size_height.eq(fe.frame_h),
-            regs.err_tlast_early.eq(fe.err_early_tlast), regs.err_tlast_late.eq(fe.err_late_tlast),
-            regs.err_sof_missing.eq(fe.err_missing_sof), regs.err_sof_mid_frame.eq(fe.err_mid_sof),
             regs.irq_status_frame_done_set.eq(core.ev_frame_done),
             regs.irq_status_patch_done_set.eq(core.ev_patch_done),
             regs.irq_status_h_done_set.eq(core.ev_h_done),
@@ -148,10 +153,12 @@ class MosseTracker(wiring.Component):
             regs.flags_overrun_set.eq(core.ev_overrun),
             regs.flags_fft_framing_set.eq(core.ev_fft_framing),
         ]
-        # a framing error counter that moves (other than being cleared to 0)
-        # sets FLAGS.framing
+        # the framing error counters read in their register fields; one that
+        # moves (other than being cleared to 0) sets FLAGS.framing
         moved = []
-        for c in (fe.err_early_tlast, fe.err_late_tlast, fe.err_missing_sof, fe.err_mid_sof):
+        for name, (reg, fld) in FRAMING_ERRORS.items():
+            c = getattr(fe, f"err_{name}")
+            m.d.comb += getattr(regs, regs.port_name(reg, fld)).eq(c)
             c_d = Signal(len(c))
             m.d.sync += c_d.eq(c)
             moved.append((c != c_d) & (c != 0))
@@ -162,4 +169,3 @@ class MosseTracker(wiring.Component):
         irq_en = Cat(regs.irq_enable_frame_done, regs.irq_enable_patch_done,
                      regs.irq_enable_h_done)
         m.d.comb += self.irq.eq((irq_set & irq_en).any())
-        return m

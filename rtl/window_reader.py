@@ -14,16 +14,21 @@ from amaranth import Cat, Module, Mux, Signal, signed
 from amaranth.lib import fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from .spec.params import FixedParams, ilog2
+from .spec.params import COORD_WIDTH, X_WIDTH, Y_WIDTH, FixedParams, ilog2
 from .preproc import pixel_layout
 from .stream.window_model import extract_window
 
-__all__ = ["WindowReader", "model", "COORD"]
+__all__ = ["WindowReader", "model", "COORD", "FW_WIDTH", "FH_WIDTH"]
 
 model = extract_window
 
-#: Width of signed frame coordinates (frames up to 4096 wide, windows outside).
-COORD = 15
+#: Width of signed frame coordinates: any column or row of the largest frame
+#: the front end accepts, and a window's reach beyond its edges.
+COORD = COORD_WIDTH
+#: Widths of the frame size operands: one bit above the frame size fields
+#: (``X_WIDTH``/``Y_WIDTH``), that bit always 0. Kept so as not to change
+#: the netlist.
+FW_WIDTH, FH_WIDTH = X_WIDTH + 1, Y_WIDTH + 1
 
 
 class WindowReader(wiring.Component):
@@ -44,7 +49,7 @@ class WindowReader(wiring.Component):
             "start": In(1), "patch": In(1), "busy": Out(1),
             "cx": In(signed(COORD)), "cy": In(signed(COORD)),
             "bx": In(signed(COORD)), "by": In(signed(COORD)),
-            "fw": In(14), "fh": In(13),
+            "fw": In(FW_WIDTH), "fh": In(FH_WIDTH),
             "mem_addr": Out(range(n)), "mem_en": Out(1), "mem_data": In(8),
             "o": Out(stream.Signature(pixel_layout())),
         })
@@ -61,8 +66,8 @@ class WindowReader(wiring.Component):
         y = Signal(signed(COORD))
         bx = Signal(signed(COORD))
         by = Signal(signed(COORD))
-        fw = Signal(14)
-        fh = Signal(13)
+        fw = Signal(FW_WIDTH)
+        fh = Signal(FH_WIDTH)
         i = Signal(range(max(p.patch_w, W) + 1))
         j = Signal(range(max(p.patch_h, H) + 1))
 

@@ -53,3 +53,38 @@ def test_unknown_parameter_named():
 def test_frozen():
     with pytest.raises(Exception):
         FixedParams().win_w = 32
+
+
+def test_frame_widths_follow_the_limits():
+    from rtl.spec import params as sp
+    # today's widths: 13-bit columns, 12-bit rows, 15-bit signed coordinates
+    assert (sp.X_WIDTH, sp.Y_WIDTH, sp.COORD_WIDTH) == (13, 12, 15)
+    assert sp.MAX_FRAME_WIDTH < 1 << sp.X_WIDTH and sp.MAX_FRAME_HEIGHT < 1 << sp.Y_WIDTH
+    # a window reaching a window side beyond the frame still fits a coordinate
+    assert sp.MAX_FRAME_WIDTH + sp.MAX_WINDOW < 1 << (sp.COORD_WIDTH - 1)
+    assert sp.MAX_FRAME_HEIGHT + sp.MAX_WINDOW < 1 << (sp.COORD_WIDTH - 1)
+
+
+@pytest.mark.parametrize("kw,exc,match", [
+    (dict(max_width=4094, max_height=10), ValueError, "max_width=4094"),
+    (dict(max_width=8192, max_height=10), ValueError, "max_width=8192"),
+    (dict(max_width=64, max_height=4096), ValueError, "max_height=4096"),
+    (dict(max_width=64.0, max_height=10), TypeError, "max_width=64.0"),
+    (dict(max_width=64, max_height=True), TypeError, "max_height=True"),
+])
+def test_check_frame_limits(kw, exc, match):
+    from rtl.spec.params import check_frame_limits
+    with pytest.raises(exc, match=match):
+        check_frame_limits(**kw)
+
+
+def test_check_window_is_the_params_rule():
+    from rtl.spec.params import check_window
+    check_window("w", 8)
+    with pytest.raises(ValueError, match="w=2048"):
+        check_window("w", 2048)
+
+
+def test_psr_scale():
+    assert FixedParams().psr_scale == 65536
+    assert FixedParams(psr_frac=12).psr_scale == 4096

@@ -38,6 +38,36 @@ def test_map_sanity():
     AxiLiteRegs(constants=config_constants())     # the default parameters fit
 
 
+def test_map_follows_params():
+    from rtl.spec.params import FixedParams
+    from rtl.spec.regmap import registers
+    p = FixedParams(grey_weights=(1, 2, 3), psr_frac=12)
+    regs = registers(p)
+    assert by_name("GREY_WEIGHTS", regs).reset == 1 | 2 << 8 | 3 << 16
+    assert by_name("GREY_WEIGHTS").reset == 77 | 150 << 8 | 29 << 16
+    assert "Q20.12" in by_name("PSR", regs).fields[0].doc
+    assert "Q16.16" in by_name("PSR").fields[0].doc
+    # only resets and texts change: offsets, kinds and field positions stay
+    shape = lambda rs: [(r.name, r.offset, r.access, [(f.name, f.lsb, f.width) for f in r.fields])
+                        for r in rs]
+    assert shape(regs) == shape(REGISTERS)
+    assert registers() == REGISTERS
+    with pytest.raises(TypeError, match="FixedParams"):
+        registers({"grey_weights": (1, 2, 3)})
+
+
+def test_framing_errors_named_once():
+    from rtl.spec.regmap import ERROR_COUNTER_WIDTH, FRAMING_ERRORS
+    from rtl.stream.frontend import ERROR_PORTS, VideoFrontEnd
+    from rtl.stream.frontend_model import ERROR_NAMES
+    assert ERROR_NAMES == tuple(FRAMING_ERRORS)
+    assert ERROR_PORTS == tuple(f"err_{n}" for n in FRAMING_ERRORS)
+    fe = VideoFrontEnd()
+    for n, (reg, fld) in FRAMING_ERRORS.items():
+        assert len(getattr(fe, f"err_{n}")) == ERROR_COUNTER_WIDTH
+        assert by_name(reg).field(fld).width == ERROR_COUNTER_WIDTH
+
+
 # -- docs/registers.md --------------------------------------------------------------
 
 

@@ -12,11 +12,57 @@ from dataclasses import dataclass
 
 from .fixed import ROUNDING_MODES
 
-__all__ = ["FixedParams", "is_pow2", "ilog2"]
+__all__ = ["FixedParams", "is_pow2", "ilog2", "check_window", "check_frame_limits",
+           "MIN_WINDOW", "MAX_WINDOW",
+           "MAX_FRAME_WIDTH", "MAX_FRAME_HEIGHT", "X_WIDTH", "Y_WIDTH", "COORD_WIDTH",
+           "BOX_SIZE_WIDTH"]
+
+#: Sides of the tracking window (the FFT sizes): powers of two in this range.
+MIN_WINDOW, MAX_WINDOW = 8, 1024
+
+#: Longest line in pixels (4 a beat) and most lines that the video front end
+#: can be elaborated for (its ``max_width``/``max_height``; the ZCU104 build
+#: uses 4096 x 2160). Every port, signal and register field that holds a
+#: column, row, frame size or position has the width these need, whatever
+#: the elaborated maximum.
+MAX_FRAME_WIDTH = 8188
+MAX_FRAME_HEIGHT = 4095
+#: Unsigned width of a column (and of a frame width), of a row (and height).
+X_WIDTH = MAX_FRAME_WIDTH.bit_length()
+Y_WIDTH = MAX_FRAME_HEIGHT.bit_length()
+#: Signed window coordinates: a window may reach up to a window side
+#: (``MAX_WINDOW < 2**X_WIDTH``) beyond either frame edge, so the magnitude
+#: needs one bit more than a column, plus the sign.
+COORD_WIDTH = max(X_WIDTH, Y_WIDTH) + 2
+#: Width and height of the drawn box (``BOX_SIZE``): up to 4095 pixels.
+BOX_SIZE_WIDTH = 12
 
 
 def is_pow2(n):
     return isinstance(n, int) and not isinstance(n, bool) and n > 0 and (n & (n - 1)) == 0
+
+
+def check_window(name, v):
+    """Raise ``ValueError`` unless ``v`` is a tracking-window side: a power
+    of two from :data:`MIN_WINDOW` to :data:`MAX_WINDOW` (``name`` is the
+    argument's name for the message)."""
+    if not is_pow2(v) or not MIN_WINDOW <= v <= MAX_WINDOW:
+        raise ValueError(f"{name}={v!r} must be a power of two from {MIN_WINDOW} to {MAX_WINDOW}")
+
+
+def check_frame_limits(max_width, max_height, ppc=4):
+    """Check the largest frame a video input is elaborated for: ``max_width``
+    a multiple of ``ppc`` from ``2*ppc`` to :data:`MAX_FRAME_WIDTH`,
+    ``max_height`` from 1 to :data:`MAX_FRAME_HEIGHT` (``TypeError`` for a
+    non-int, ``ValueError`` out of range)."""
+    for name, v in (("max_width", max_width), ("max_height", max_height)):
+        if not isinstance(v, int) or isinstance(v, bool):
+            raise TypeError(f"{name}={v!r} must be an int")
+    if max_width % ppc or not 2 * ppc <= max_width <= MAX_FRAME_WIDTH:
+        raise ValueError(f"max_width={max_width!r} must be a multiple of {ppc} in "
+                         f"{2 * ppc}..{MAX_FRAME_WIDTH}")
+    if not 1 <= max_height <= MAX_FRAME_HEIGHT:
+        raise ValueError(f"max_height={max_height!r} must be in 1..{MAX_FRAME_HEIGHT}")
 
 
 def ilog2(n):
@@ -36,7 +82,8 @@ class FixedParams:
         The big window (used by the update) is ``2*win_w x 2*win_h``.
     grey_weights : tuple of 3 int
         Default integer weights (R, G, B) of the grey conversion, in 1/256.
-        The RTL holds them in a register; this is the reset value.
+        The RTL holds them in ``GREY_WEIGHTS``; this is its reset value
+        (:func:`rtl.spec.regmap.registers`).
     log_frac : int
         Fractional bits of the log LUT output ``round(ln(1+g) * 2**log_frac)``.
     hann_bits : int
@@ -74,7 +121,8 @@ class FixedParams:
     psr_exclude : int
         Side of the square (odd) around the peak excluded from the sidelobe.
     psr_frac : int
-        Fractional bits of the PSR output (unsigned, ``psr_width`` bits).
+        Fractional bits of the PSR output (unsigned, ``psr_width`` bits):
+        ``PSR`` and ``PSR_THRESHOLD`` count in units of ``1 / psr_scale``.
     psr_width : int
     """
 
@@ -105,9 +153,7 @@ class FixedParams:
 
     def __post_init__(self):
         for name in ("win_w", "win_h"):
-            v = getattr(self, name)
-            if not is_pow2(v) or not 8 <= v <= 1024:
-                raise ValueError(f"{name}={v!r} must be a power of two from 8 to 1024")
+            check_window(name, getattr(self, name))
         w = self.grey_weights
         if (not isinstance(w, tuple) or len(w) != 3
                 or not all(isinstance(x, int) and 0 <= x <= 255 for x in w)):
@@ -229,6 +275,12 @@ class FixedParams:
         """Right shift of F * Hc back to the FFT format; multiplies by
         ``2**gauss_shift`` so that the response peak is about one."""
         return self.h_frac - self.gauss_shift
+
+    @property
+    def psr_scale(self):
+        """The PSR of 1.0 as the PSR outputs and registers hold it:
+        ``2**psr_frac``."""
+        return 1 << self.psr_frac
 
     @property
     def reg_q(self):

@@ -4,6 +4,12 @@
 :data:`REGISTERS`; the PS driver's constants are checked against it in a test;
 the AXI4-Lite slave (``rtl/axil_regs.py``) is elaborated from it.
 
+The map depends on the parameters in two ways only, both through
+:func:`registers`: ``GREY_WEIGHTS`` resets to ``params.grey_weights`` and
+the PSR and PEAK formats follow ``psr_frac`` and ``fft_width``. Offsets and
+field widths never change, so the PS driver's constants hold for every
+parameter set; :data:`REGISTERS` is the map of the default parameters.
+
 Access kinds
 ------------
 ``rw``   read/write; the reset value is the field's ``reset``.
@@ -18,12 +24,27 @@ SLVERR on both channels.
 
 from dataclasses import dataclass
 
-__all__ = ["Field", "Register", "REGISTERS", "by_name", "ADDR_WIDTH", "ID_VALUE"]
+from .params import BOX_SIZE_WIDTH, X_WIDTH, Y_WIDTH, FixedParams
+
+__all__ = ["Field", "Register", "REGISTERS", "registers", "by_name", "ADDR_WIDTH", "ID_VALUE",
+           "FRAMING_ERRORS", "ERROR_COUNTER_WIDTH"]
 
 #: Byte address width of the AXI4-Lite slave (4 KiB window).
 ADDR_WIDTH = 12
 #: Value of the ID register: "MOS4" in ASCII.
 ID_VALUE = 0x4D4F5334
+
+#: The video framing error counters, named once: the key is the front end's
+#: port ``err_<key>`` and the models' name, the value the register field that
+#: reads the counter.
+FRAMING_ERRORS = {
+    "early_tlast": ("ERR_TLAST", "early"),
+    "late_tlast": ("ERR_TLAST", "late"),
+    "missing_sof": ("ERR_SOF", "missing"),
+    "mid_sof": ("ERR_SOF", "mid_frame"),
+}
+#: Width of every framing error counter (they saturate).
+ERROR_COUNTER_WIDTH = 16
 
 
 @dataclass(frozen=True)
@@ -78,98 +99,132 @@ class Register:
 
 
 F = Field
-REGISTERS = (
-    Register("ID", 0x000, "ro", (F("id", 0, 32, ID_VALUE, "constant 0x4D4F5334 ('MOS4')"),),
-             "Identifies the tracker."),
-    Register("CONFIG", 0x004, "ro", (
-        F("log2_win_w", 0, 4, 0, "log2 of the window width"),
-        F("log2_win_h", 4, 4, 0, "log2 of the window height"),
-        F("fft_width", 8, 6, 0, "FFT data width in bits"),
-        F("coef_width", 14, 7, 0, "coefficient width in bits"),
-    ), "Elaboration parameters (read back by the PS driver to check it matches)."),
-    Register("CONTROL", 0x008, "rw", (
-        F("operate", 0, 1, 0, "run the tracker on every frame"),
-        F("track", 1, 1, 0, "move the window to the new position"),
-        F("update", 2, 1, 0, "update A, B and Hc after tracking"),
-        F("box_en", 3, 1, 0, "draw the bounding box on the output video"),
-    ), "The paper's operate / track / update flags."),
-    Register("COMMAND", 0x00C, "wo", (
-        F("capture_patch", 0, 1, 0, "capture the patch around INIT_POS from the next frame"),
-        F("h_from_ps", 1, 1, 0, "derive Hc from the A and B the PS wrote"),
-        F("soft_reset", 2, 1, 0, "reset the tracker core and the front end's sync state"),
-        F("start_at_init", 3, 1, 0, "load INIT_POS as the current position"),
-    ), "Self-clearing command strobes."),
-    Register("STATUS", 0x010, "ro", (
-        F("busy", 0, 1, 0, "the core is processing"),
-        F("patch_ready", 1, 1, 0, "a patch has been captured since the last capture command"),
-        F("h_ready", 2, 1, 0, "Hc has been derived since the last h_from_ps command"),
-        F("in_sync", 3, 1, 0, "the video front end is locked to the stream"),
-        F("updated", 4, 1, 0, "the last frame updated the filter"),
-    ), "Live state."),
-    Register("IRQ_STATUS", 0x014, "w1c", (
-        F("frame_done", 0, 1, 0, "a frame's result is ready"),
-        F("patch_done", 1, 1, 0, "the patch capture finished"),
-        F("h_done", 2, 1, 0, "Hc derivation finished"),
-    ), "Interrupt causes; irq is high while any enabled cause is set (level)."),
-    Register("IRQ_ENABLE", 0x018, "rw", (
-        F("frame_done", 0, 1, 0, ""), F("patch_done", 1, 1, 0, ""), F("h_done", 2, 1, 0, ""),
-    ), "Interrupt enables."),
-    Register("INIT_POS", 0x020, "rw", (
-        F("x", 0, 13, 0, "initial window centre, x"),
-        F("y", 16, 12, 0, "initial window centre, y"),
-    ), "Initial position (window centre) for the patch capture and start_at_init."),
-    Register("POSITION", 0x024, "ro", (
-        F("x", 0, 13, 0, "current window centre, x"),
-        F("y", 16, 12, 0, "current window centre, y"),
-    ), "Current tracked position."),
-    Register("FRAME_COUNT", 0x028, "ro", (F("count", 0, 32, 0, "good frames received"),),
-             "Frame counter."),
-    Register("PEAK", 0x02C, "ro", (F("value", 0, 32, 0, "signed response peak, Q7.24"),),
-             "Correlation peak of the last frame."),
-    Register("PSR", 0x030, "ro", (F("value", 0, 32, 0, "unsigned Q16.16"),),
-             "Peak-to-sidelobe ratio of the last frame."),
-    Register("PSR_THRESHOLD", 0x034, "rw", (
-        F("value", 0, 32, 0, "update only when PSR >= this (Q16.16); 0 disables the gate"),),
-             "PSR update gate."),
-    Register("CYCLES", 0x038, "ro", (F("count", 0, 32, 0, "clocks from start to end of processing"),),
-             "Processing cycles of the last frame."),
-    Register("FLAGS", 0x03C, "w1c", (
-        F("fft_overflow", 0, 1, 0, "an FFT stage saturated"),
-        F("cmul_overflow", 1, 1, 0, "the correlation product saturated"),
-        F("coef_saturated", 2, 1, 0, "A or B saturated in an update"),
-        F("div_by_zero", 3, 1, 0, "B + reg <= 0 in the division (Hc set to 0)"),
-        F("pre_overflow", 4, 1, 0, "a preprocessed sample saturated"),
-        F("overrun", 5, 1, 0, "a frame's window arrived while the core was busy (frame skipped)"),
-        F("framing", 6, 1, 0, "the video stream had a framing error (see ERR_*)"),
-        F("fft_framing", 7, 1, 0, "internal FFT framing error (never expected)"),
-    ), "Sticky error and overflow flags."),
-    Register("FRAME_SIZE", 0x040, "ro", (
-        F("width", 0, 13, 0, "pixels"), F("height", 16, 12, 0, "lines"),
-    ), "Size of the last complete frame."),
-    Register("ERR_TLAST", 0x044, "ro", (
-        F("early", 0, 16, 0, "tlast before the line's width"),
-        F("late", 16, 16, 0, "no tlast at the line's width"),
-    ), "Framing error counters (saturating; cleared by FLAGS.framing write-1)."),
-    Register("ERR_SOF", 0x048, "ro", (
-        F("missing", 0, 16, 0, "a frame ran on without start of frame"),
-        F("mid_frame", 16, 16, 0, "start of frame in mid-frame"),
-    ), "Framing error counters (saturating; cleared by FLAGS.framing write-1)."),
-    Register("GREY_WEIGHTS", 0x050, "rw", (
-        F("r", 0, 8, 77, "red weight /256"), F("g", 8, 8, 150, "green weight /256"),
-        F("b", 16, 8, 29, "blue weight /256"),
-    ), "RGB to grey weights (sum above 256 saturates)."),
-    Register("BOX_COLOUR", 0x054, "rw", (
-        F("b", 0, 8, 0, "blue"), F("g", 8, 8, 255, "green"), F("r", 16, 8, 255, "red"),
-    ), "Box colour, RGB888."),
-    Register("BOX_SIZE", 0x058, "rw", (
-        F("w", 0, 12, 64, "box width in pixels"), F("h", 16, 12, 64, "box height in pixels"),
-        F("thickness", 28, 2, 1, "thickness - 1 (0..3 = 1..4 px)"),
-    ), "Box drawn around the position."),
-)
+_ERR = ERROR_COUNTER_WIDTH
 
 
-def by_name(name):
-    for r in REGISTERS:
+def registers(params=None):
+    """The register map for ``params``.
+
+    Parameters
+    ----------
+    params : FixedParams or None
+        ``None`` is the default parameter set (:data:`REGISTERS`).
+
+    Returns
+    -------
+    tuple of Register
+    """
+    if params is None:
+        params = FixedParams()
+    if not isinstance(params, FixedParams):
+        raise TypeError(f"params={params!r} must be a FixedParams")
+    # the PSR is unsigned in a 32-bit field, the peak a signed FFT sample
+    psr_q = f"Q{32 - params.psr_frac}.{params.psr_frac}"
+    peak_q = f"Q{params.fft_width - 1 - params.fft_frac}.{params.fft_frac}"
+    return _map(psr_q, peak_q, params.grey_weights)
+
+
+def _map(psr_q, peak_q, grey):
+    """The map with its parameter-dependent parts (formats, grey reset) filled in."""
+    return (
+        Register("ID", 0x000, "ro", (F("id", 0, 32, ID_VALUE, "constant 0x4D4F5334 ('MOS4')"),),
+                 "Identifies the tracker."),
+        Register("CONFIG", 0x004, "ro", (
+            F("log2_win_w", 0, 4, 0, "log2 of the window width"),
+            F("log2_win_h", 4, 4, 0, "log2 of the window height"),
+            F("fft_width", 8, 6, 0, "FFT data width in bits"),
+            F("coef_width", 14, 7, 0, "coefficient width in bits"),
+        ), "Elaboration parameters (read back by the PS driver to check it matches)."),
+        Register("CONTROL", 0x008, "rw", (
+            F("operate", 0, 1, 0, "run the tracker on every frame"),
+            F("track", 1, 1, 0, "move the window to the new position"),
+            F("update", 2, 1, 0, "update A, B and Hc after tracking"),
+            F("box_en", 3, 1, 0, "draw the bounding box on the output video"),
+        ), "The paper's operate / track / update flags."),
+        Register("COMMAND", 0x00C, "wo", (
+            F("capture_patch", 0, 1, 0, "capture the patch around INIT_POS from the next frame"),
+            F("h_from_ps", 1, 1, 0, "derive Hc from the A and B the PS wrote"),
+            F("soft_reset", 2, 1, 0, "reset the tracker core and the front end's sync state"),
+            F("start_at_init", 3, 1, 0, "load INIT_POS as the current position"),
+        ), "Self-clearing command strobes."),
+        Register("STATUS", 0x010, "ro", (
+            F("busy", 0, 1, 0, "the core is processing"),
+            F("patch_ready", 1, 1, 0, "a patch has been captured since the last capture command"),
+            F("h_ready", 2, 1, 0, "Hc has been derived since the last h_from_ps command"),
+            F("in_sync", 3, 1, 0, "the video front end is locked to the stream"),
+            F("updated", 4, 1, 0, "the last frame updated the filter"),
+        ), "Live state."),
+        Register("IRQ_STATUS", 0x014, "w1c", (
+            F("frame_done", 0, 1, 0, "a frame's result is ready"),
+            F("patch_done", 1, 1, 0, "the patch capture finished"),
+            F("h_done", 2, 1, 0, "Hc derivation finished"),
+        ), "Interrupt causes; irq is high while any enabled cause is set (level)."),
+        Register("IRQ_ENABLE", 0x018, "rw", (
+            F("frame_done", 0, 1, 0, ""), F("patch_done", 1, 1, 0, ""), F("h_done", 2, 1, 0, ""),
+        ), "Interrupt enables."),
+        Register("INIT_POS", 0x020, "rw", (
+            F("x", 0, X_WIDTH, 0, "initial window centre, x"),
+            F("y", 16, Y_WIDTH, 0, "initial window centre, y"),
+        ), "Initial position (window centre) for the patch capture and start_at_init."),
+        Register("POSITION", 0x024, "ro", (
+            F("x", 0, X_WIDTH, 0, "current window centre, x"),
+            F("y", 16, Y_WIDTH, 0, "current window centre, y"),
+        ), "Current tracked position."),
+        Register("FRAME_COUNT", 0x028, "ro", (F("count", 0, 32, 0, "good frames received"),),
+                 "Frame counter."),
+        Register("PEAK", 0x02C, "ro", (F("value", 0, 32, 0, f"signed response peak, {peak_q}"),),
+                 "Correlation peak of the last frame."),
+        Register("PSR", 0x030, "ro", (F("value", 0, 32, 0, f"unsigned {psr_q}"),),
+                 "Peak-to-sidelobe ratio of the last frame."),
+        Register("PSR_THRESHOLD", 0x034, "rw", (
+            F("value", 0, 32, 0, f"update only when PSR >= this ({psr_q}); 0 disables the gate"),),
+                 "PSR update gate."),
+        Register("CYCLES", 0x038, "ro", (
+            F("count", 0, 32, 0, "clocks from start to end of processing"),),
+                 "Processing cycles of the last frame."),
+        Register("FLAGS", 0x03C, "w1c", (
+            F("fft_overflow", 0, 1, 0, "an FFT stage saturated"),
+            F("cmul_overflow", 1, 1, 0, "the correlation product saturated"),
+            F("coef_saturated", 2, 1, 0, "A or B saturated in an update"),
+            F("div_by_zero", 3, 1, 0, "B + reg <= 0 in the division (Hc set to 0)"),
+            F("pre_overflow", 4, 1, 0, "a preprocessed sample saturated"),
+            F("overrun", 5, 1, 0,
+              "a frame's window arrived while the core was busy (frame skipped)"),
+            F("framing", 6, 1, 0, "the video stream had a framing error (see ERR_*)"),
+            F("fft_framing", 7, 1, 0, "internal FFT framing error (never expected)"),
+        ), "Sticky error and overflow flags."),
+        Register("FRAME_SIZE", 0x040, "ro", (
+            F("width", 0, X_WIDTH, 0, "pixels"), F("height", 16, Y_WIDTH, 0, "lines"),
+        ), "Size of the last complete frame."),
+        Register("ERR_TLAST", 0x044, "ro", (
+            F("early", 0, _ERR, 0, "tlast before the line's width"),
+            F("late", 16, _ERR, 0, "no tlast at the line's width"),
+        ), "Framing error counters (saturating; cleared by FLAGS.framing write-1)."),
+        Register("ERR_SOF", 0x048, "ro", (
+            F("missing", 0, _ERR, 0, "a frame ran on without start of frame"),
+            F("mid_frame", 16, _ERR, 0, "start of frame in mid-frame"),
+        ), "Framing error counters (saturating; cleared by FLAGS.framing write-1)."),
+        Register("GREY_WEIGHTS", 0x050, "rw", (
+            F("r", 0, 8, grey[0], "red weight /256"), F("g", 8, 8, grey[1], "green weight /256"),
+            F("b", 16, 8, grey[2], "blue weight /256"),
+        ), "RGB to grey weights (sum above 256 saturates)."),
+        Register("BOX_COLOUR", 0x054, "rw", (
+            F("b", 0, 8, 0, "blue"), F("g", 8, 8, 255, "green"), F("r", 16, 8, 255, "red"),
+        ), "Box colour, RGB888."),
+        Register("BOX_SIZE", 0x058, "rw", (
+            F("w", 0, BOX_SIZE_WIDTH, 64, "box width in pixels"),
+            F("h", 16, BOX_SIZE_WIDTH, 64, "box height in pixels"),
+            F("thickness", 28, 2, 1, "thickness - 1 (0..3 = 1..4 px)"),
+        ), "Box drawn around the position."),
+    )
+
+
+REGISTERS = registers()
+
+
+def by_name(name, registers=REGISTERS):
+    """The register called ``name`` (``KeyError`` if none)."""
+    for r in registers:
         if r.name == name:
             return r
     raise KeyError(f"no register {name!r}")
@@ -181,6 +236,11 @@ def _check_map():
         if r.offset in seen:
             raise ValueError(f"registers {seen[r.offset]} and {r.name} share {r.offset:#x}")
         seen[r.offset] = r.name
+    for name, (reg, fld) in FRAMING_ERRORS.items():
+        r = by_name(reg)
+        if r.access != "ro" or r.field(fld).width != ERROR_COUNTER_WIDTH:
+            raise ValueError(f"framing error {name}: {reg}.{fld} must be a read-only "
+                             f"{ERROR_COUNTER_WIDTH}-bit field")
 
 
 _check_map()

@@ -11,7 +11,7 @@ from amaranth import C, Cat, Module, Mux, Signal, signed
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from ..spec.params import ilog2, is_pow2
+from ..spec.params import BOX_SIZE_WIDTH, X_WIDTH, Y_WIDTH, ilog2, is_pow2
 
 __all__ = ["BoxOverlay"]
 
@@ -35,7 +35,9 @@ class BoxOverlay(wiring.Component):
     latch : In(1)
         Capture ``box_*`` this clock; the edges are used from the next clock.
     box_en, box_x, box_y, box_w, box_h, box_thick, box_colour : In
-        ``box_colour`` is R in ``[23:16]``, G in ``[15:8]``, B in ``[7:0]``.
+        Widths ``X_WIDTH``, ``Y_WIDTH`` and ``BOX_SIZE_WIDTH`` of
+        :mod:`rtl.spec.params`; ``box_colour`` is R in ``[23:16]``, G in
+        ``[15:8]``, B in ``[7:0]``.
     active : In(1)
         Draw on this beat (in sync); combined with the latched ``box_en``.
     xb, y : In
@@ -55,7 +57,8 @@ class BoxOverlay(wiring.Component):
         self._lanes = lanes
         super().__init__({
             "latch": In(1),
-            "box_en": In(1), "box_x": In(13), "box_y": In(12), "box_w": In(12), "box_h": In(12),
+            "box_en": In(1), "box_x": In(X_WIDTH), "box_y": In(Y_WIDTH),
+            "box_w": In(BOX_SIZE_WIDTH), "box_h": In(BOX_SIZE_WIDTH),
             "box_thick": In(2), "box_colour": In(24),
             "active": In(1),
             "xb": In(xb_width), "y": In(y_width),
@@ -66,8 +69,10 @@ class BoxOverlay(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         n = self._lanes
-        # centre up to 8191 plus a size up to 4095 on either side
-        sx, sy = signed(15), signed(14)
+        # the edges: a centre in the coordinate range plus up to half a box
+        # on either side (a box size is no wider than a coordinate), and a sign
+        sx = signed(max(X_WIDTH, BOX_SIZE_WIDTH) + 2)
+        sy = signed(max(Y_WIDTH, BOX_SIZE_WIDTH) + 2)
         en = Signal()
         x0, x1, ix0, ix1 = (Signal(sx, name=k) for k in ("x0", "x1", "ix0", "ix1"))
         y0, y1, iy0, iy1 = (Signal(sy, name=k) for k in ("y0", "y1", "iy0", "iy1"))

@@ -22,6 +22,9 @@ from amaranth import Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
+from ..spec.params import X_WIDTH, Y_WIDTH, check_frame_limits
+from ..spec.regmap import FRAMING_ERRORS
+
 __all__ = ["FrameTracker"]
 
 
@@ -31,9 +34,10 @@ class FrameTracker(wiring.Component):
     Parameters
     ----------
     max_width : int
-        Longest line in pixels, a multiple of 4 (8..8188).
+        Longest line in pixels, a multiple of 4 (8 to
+        :data:`rtl.spec.params.MAX_FRAME_WIDTH`).
     max_height : int
-        Most lines in a frame (1..4095).
+        Most lines in a frame (1 to :data:`rtl.spec.params.MAX_FRAME_HEIGHT`).
 
     Attributes
     ----------
@@ -60,23 +64,18 @@ class FrameTracker(wiring.Component):
     complete_prev : Out(1)
         This ``tuser`` completes the previous frame, whose height was unknown.
     err_early_tlast, err_late_tlast, err_missing_sof, err_mid_sof : Out(1)
-        One-beat error events.
+        One-beat error events (``err_<name>`` for every name of
+        :data:`rtl.spec.regmap.FRAMING_ERRORS`).
     in_sync : Out(1)
         Registered: inside a frame (or between a complete frame and the next
         ``tuser``).
-    frame_w : Out(13), frame_h : Out(12)
-        Registered: size of the last complete frame.
+    frame_w : Out(X_WIDTH), frame_h : Out(Y_WIDTH)
+        Registered: size of the last complete frame (widths of
+        :mod:`rtl.spec.params`).
     """
 
     def __init__(self, max_width=4096, max_height=2160):
-        if not isinstance(max_width, int) or isinstance(max_width, bool):
-            raise TypeError(f"max_width={max_width!r} must be an int")
-        if not isinstance(max_height, int) or isinstance(max_height, bool):
-            raise TypeError(f"max_height={max_height!r} must be an int")
-        if max_width % 4 or not 8 <= max_width <= 8188:
-            raise ValueError(f"max_width={max_width!r} must be a multiple of 4 in 8..8188")
-        if not 1 <= max_height <= 4095:
-            raise ValueError(f"max_height={max_height!r} must be in 1..4095")
+        check_frame_limits(max_width, max_height)
         self._max_wb = max_width // 4
         self._max_h = max_height
         super().__init__({
@@ -85,9 +84,8 @@ class FrameTracker(wiring.Component):
             "in_frame": Out(1), "sof": Out(1), "abort": Out(1), "close": Out(1),
             "h_known": Out(1), "last_line": Out(1), "frame_end": Out(1),
             "complete_prev": Out(1),
-            "err_early_tlast": Out(1), "err_late_tlast": Out(1),
-            "err_missing_sof": Out(1), "err_mid_sof": Out(1),
-            "in_sync": Out(1), "frame_w": Out(13), "frame_h": Out(12),
+            **{f"err_{name}": Out(1) for name in FRAMING_ERRORS},
+            "in_sync": Out(1), "frame_w": Out(X_WIDTH), "frame_h": Out(Y_WIDTH),
         })
 
     @property

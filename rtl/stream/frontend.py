@@ -10,9 +10,9 @@ Data path (``docs/stream.md`` has the full description)::
                    +-> FIFO of beats -> PixelSerializer (4 -> 1) -> big
 
 Stages A to C advance together on one enable; the pipeline stops only when
-the skid buffer is full (``m_axis_video_tready`` low) or when a beat must go
+the skid buffer is full (``m_axis_video.tready`` low) or when a beat must go
 into a full FIFO (the ``big`` consumer is slow or lines are short). A stop
-shows as ``s_axis_video_tready`` low; nothing is ever dropped.
+shows as ``s_axis_video.tready`` low; nothing is ever dropped.
 
 The grey weights and the box controls are latched at every accepted
 ``tuser`` beat and apply to that whole frame: the box drawn on frame ``k``
@@ -31,7 +31,9 @@ from amaranth import Cat, Module, Mux, ResetSignal, Signal
 from amaranth.lib import data, fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from ..spec.params import is_pow2
+from ..interfaces import VideoStreamSignature
+from ..spec.params import (BOX_SIZE_WIDTH, X_WIDTH, Y_WIDTH, check_frame_limits, check_window)
+from ..spec.regmap import ERROR_COUNTER_WIDTH, FRAMING_ERRORS
 from .box import BoxOverlay
 from .framing import FrameTracker
 from .grey import GreyLanes
@@ -39,16 +41,12 @@ from .select import WindowSelect
 from .skid import SkidBuffer
 from .widthconv import PixelSerializer, big_layout, entry_layout
 
-__all__ = ["VideoFrontEnd", "big_layout", "ERROR_COUNTERS"]
+__all__ = ["VideoFrontEnd", "big_layout", "ERROR_PORTS"]
 
 PPC = 4
-#: Names of the error counter outputs.
-ERROR_COUNTERS = ("err_early_tlast", "err_late_tlast", "err_missing_sof", "err_mid_sof")
-
-
-def _check_int(name, v):
-    if not isinstance(v, int) or isinstance(v, bool):
-        raise TypeError(f"{name}={v!r} must be an int")
+#: Names of the error counter outputs: ``err_<name>`` for every framing
+#: error of the register map.
+ERROR_PORTS = tuple(f"err_{name}" for name in FRAMING_ERRORS)
 
 
 class VideoFrontEnd(wiring.Component):
@@ -58,29 +56,32 @@ class VideoFrontEnd(wiring.Component):
     Parameters
     ----------
     max_width : int
-        Longest accepted line, a multiple of 4 in 8..8188.
+        Longest accepted line, a multiple of 4 from 8 to
+        :data:`rtl.spec.params.MAX_FRAME_WIDTH`.
     max_height : int
-        Most lines in a frame, 1..4095.
+        Most lines in a frame, 1 to :data:`rtl.spec.params.MAX_FRAME_HEIGHT`.
     win_w, win_h : int
         Tracking window, powers of two from 8 to 1024; the big window is
         ``2*win_w x 2*win_h``.
 
+    Every column, row and size port is as wide as the largest frame the
+    front end can be elaborated for needs (``X_WIDTH``, ``Y_WIDTH`` and
+    ``BOX_SIZE_WIDTH`` of :mod:`rtl.spec.params`), whatever ``max_width``
+    and ``max_height``.
+
     Attributes
     ----------
-    s_axis_video_tdata : In(96)
-    s_axis_video_tvalid, s_axis_video_tuser, s_axis_video_tlast : In(1)
-    s_axis_video_tready : Out(1)
-        Video input, UG934 order: pixel ``p`` in ``[24p+23:24p]`` with G, B,
-        R from bit 0; ``tuser`` = start of frame, ``tlast`` = end of line.
-    m_axis_video_tdata : Out(96)
-    m_axis_video_tvalid, m_axis_video_tuser, m_axis_video_tlast : Out(1)
-    m_axis_video_tready : In(1)
+    s_axis_video : In(VideoStreamSignature(96))
+        Video input, UG934 order: pixel ``p`` in ``[24p+23:24p]`` of
+        ``tdata`` with G, B, R from bit 0; ``tuser`` = start of frame,
+        ``tlast`` = end of line.
+    m_axis_video : Out(VideoStreamSignature(96))
         Video output: the input with the box drawn, ``latency`` clocks later.
     grey_wr, grey_wg, grey_wb : In(8)
-    box_en : In(1), box_x : In(13), box_y : In(12), box_w, box_h : In(12)
-    box_thick : In(2), box_colour : In(24)
+    box_en : In(1), box_x : In(X_WIDTH), box_y : In(Y_WIDTH)
+    box_w, box_h : In(BOX_SIZE_WIDTH), box_thick : In(2), box_colour : In(24)
         Controls, latched at each accepted start of frame.
-    pos_x : In(13), pos_y : In(12), capture : In(1)
+    pos_x : In(X_WIDTH), pos_y : In(Y_WIDTH), capture : In(1)
         Big-window centre and capture request, latched at the first beat of
         every line of a frame until the frame's capture decision (at the
         first line at or below ``max(pos_y - win_h, 0)``), then held until
@@ -88,42 +89,35 @@ class VideoFrontEnd(wiring.Component):
     clear_errors : In(1)
     big : Out(stream.Signature(big_layout(win_w, win_h)))
         In-frame pixels of the big window, one a clock, raster order.
-    frame_w : Out(13), frame_h : Out(12), frame_count : Out(32)
+    frame_w : Out(X_WIDTH), frame_h : Out(Y_WIDTH), frame_count : Out(32)
     sof, eof, big_done, big_abort, in_sync : Out(1)
     err_early_tlast, err_late_tlast, err_missing_sof, err_mid_sof : Out(16)
-        Saturating, cleared by ``clear_errors``.
+        :data:`ERROR_PORTS`, ``ERROR_COUNTER_WIDTH`` bits; saturating,
+        cleared by ``clear_errors``.
     """
 
     def __init__(self, max_width=4096, max_height=2160, win_w=64, win_h=64):
-        for name, v in (("max_width", max_width), ("max_height", max_height),
-                        ("win_w", win_w), ("win_h", win_h)):
-            _check_int(name, v)
-        if max_width % PPC or not 8 <= max_width <= 8188:
-            raise ValueError(f"max_width={max_width!r} must be a multiple of 4 in 8..8188")
-        if not 1 <= max_height <= 4095:
-            raise ValueError(f"max_height={max_height!r} must be in 1..4095")
+        check_frame_limits(max_width, max_height, PPC)
         for name, v in (("win_w", win_w), ("win_h", win_h)):
-            if not is_pow2(v) or not 8 <= v <= 1024:
-                raise ValueError(f"{name}={v!r} must be a power of two from 8 to 1024")
+            if not isinstance(v, int) or isinstance(v, bool):
+                raise TypeError(f"{name}={v!r} must be an int")
+            check_window(name, v)
         self._max_w, self._max_h = max_width, max_height
         self._w, self._h = win_w, win_h
         super().__init__({
-            "s_axis_video_tdata": In(96), "s_axis_video_tvalid": In(1),
-            "s_axis_video_tready": Out(1), "s_axis_video_tuser": In(1),
-            "s_axis_video_tlast": In(1),
-            "m_axis_video_tdata": Out(96), "m_axis_video_tvalid": Out(1),
-            "m_axis_video_tready": In(1), "m_axis_video_tuser": Out(1),
-            "m_axis_video_tlast": Out(1),
+            "s_axis_video": In(VideoStreamSignature(24 * PPC)),
+            "m_axis_video": Out(VideoStreamSignature(24 * PPC)),
             "grey_wr": In(8), "grey_wg": In(8), "grey_wb": In(8),
-            "pos_x": In(13), "pos_y": In(12), "capture": In(1),
-            "box_en": In(1), "box_x": In(13), "box_y": In(12), "box_w": In(12), "box_h": In(12),
+            "pos_x": In(X_WIDTH), "pos_y": In(Y_WIDTH), "capture": In(1),
+            "box_en": In(1), "box_x": In(X_WIDTH), "box_y": In(Y_WIDTH),
+            "box_w": In(BOX_SIZE_WIDTH), "box_h": In(BOX_SIZE_WIDTH),
             "box_thick": In(2), "box_colour": In(24),
             "clear_errors": In(1),
             "big": Out(stream.Signature(big_layout(win_w, win_h))),
-            "frame_w": Out(13), "frame_h": Out(12), "frame_count": Out(32),
+            "frame_w": Out(X_WIDTH), "frame_h": Out(Y_WIDTH), "frame_count": Out(32),
             "sof": Out(1), "eof": Out(1), "big_done": Out(1), "big_abort": Out(1),
             "in_sync": Out(1),
-            **{name: Out(16) for name in ERROR_COUNTERS},
+            **{name: Out(ERROR_COUNTER_WIDTH) for name in ERROR_PORTS},
         })
 
     @property
@@ -169,7 +163,7 @@ class VideoFrontEnd(wiring.Component):
         lasts at least that long (frame width >= ``8*win_w`` at 4 pixels a
         clock, even with no blanking at all) the FIFO is empty again before
         the next big-window line and never fills. Shorter lines make it fill
-        and hold ``s_axis_video_tready`` low instead of dropping pixels.
+        and hold ``s_axis_video.tready`` low instead of dropping pixels.
         """
         return 2 * self._w // PPC + 2
 
@@ -190,13 +184,14 @@ class VideoFrontEnd(wiring.Component):
         en = Signal()          # stages A, B and C advance
         accept = Signal()
         s = self
+        vi, vo = s.s_axis_video, s.m_axis_video
         m.d.comb += [
             # nothing is taken (and lost) while in reset
-            s.s_axis_video_tready.eq(en & ~ResetSignal()),
-            accept.eq(s.s_axis_video_tvalid & s.s_axis_video_tready),
-            tr.accept.eq(accept), tr.tuser.eq(s.s_axis_video_tuser), tr.tlast.eq(s.s_axis_video_tlast),
+            vi.tready.eq(en & ~ResetSignal()),
+            accept.eq(vi.tvalid & vi.tready),
+            tr.accept.eq(accept), tr.tuser.eq(vi.tuser), tr.tlast.eq(vi.tlast),
         ]
-        latch = accept & s.s_axis_video_tuser
+        latch = accept & vi.tuser
 
         # -- controls latched for the frame; stage A sees them one clock
         #    after the start of frame is accepted, together with that beat --
@@ -212,14 +207,14 @@ class VideoFrontEnd(wiring.Component):
         #    top row, long after that frame's start. The decision is taken
         #    on the accepted beat itself (not in stage A) so that it is
         #    known for the very next beat, even with 1-beat lines. --
-        pos_x = Signal(13)
-        pos_y = Signal(12)
+        pos_x = Signal(X_WIDTH)
+        pos_y = Signal(Y_WIDTH)
         decided = Signal()     # this frame's capture is decided: pos fixed
         relatch = Signal()
-        top = Signal(12)       # first in-frame row of the big window
+        top = Signal(Y_WIDTH)  # first in-frame row of the big window
         start = Signal()       # the capture begins on this line
         m.d.comb += [
-            relatch.eq(accept & tr.in_frame & (tr.xb == 0) & (s.s_axis_video_tuser | ~decided)),
+            relatch.eq(accept & tr.in_frame & (tr.xb == 0) & (vi.tuser | ~decided)),
             top.eq(Mux(s.pos_y >= h, s.pos_y - h, 0)),
             start.eq(relatch & s.capture & (tr.y == top)),
         ]
@@ -240,12 +235,12 @@ class VideoFrontEnd(wiring.Component):
         with m.If(en):
             m.d.sync += [
                 a_valid.eq(accept),
-                a_data.eq(s.s_axis_video_tdata),
+                a_data.eq(vi.tdata),
                 a_xb.eq(tr.xb), a_y.eq(tr.y),
                 a_f.in_frame.eq(tr.in_frame), a_f.sof.eq(tr.sof), a_f.abort.eq(tr.abort),
                 a_f.close.eq(tr.close), a_f.h_known.eq(tr.h_known), a_f.last_line.eq(tr.last_line),
                 a_f.frame_end.eq(tr.frame_end), a_f.start.eq(start),
-                a_f.tuser.eq(s.s_axis_video_tuser), a_f.tlast.eq(s.s_axis_video_tlast),
+                a_f.tuser.eq(vi.tuser), a_f.tlast.eq(vi.tlast),
             ]
             with m.If(~accept):
                 m.d.sync += a_f.eq(0)
@@ -323,11 +318,11 @@ class VideoFrontEnd(wiring.Component):
             skid.i.payload.eq(c_data),
             fq.w_en.eq(c_valid & c_push & skid.i.ready),
             fq.w_data.eq(w_e),
-            s.m_axis_video_tvalid.eq(skid.o.valid),
-            skid.o.ready.eq(s.m_axis_video_tready),
-            s.m_axis_video_tdata.eq(skid.o.payload[:96]),
-            s.m_axis_video_tuser.eq(skid.o.payload[96]),
-            s.m_axis_video_tlast.eq(skid.o.payload[97]),
+            vo.tvalid.eq(skid.o.valid),
+            skid.o.ready.eq(vo.tready),
+            vo.tdata.eq(skid.o.payload[:96]),
+            vo.tuser.eq(skid.o.payload[96]),
+            vo.tlast.eq(skid.o.payload[97]),
         ]
 
         # -- FIFO -> converter -> big --
@@ -348,10 +343,10 @@ class VideoFrontEnd(wiring.Component):
             s.big_done.eq(ser.done), s.big_abort.eq(ser.abort),
             s.in_sync.eq(tr.in_sync), s.frame_w.eq(tr.frame_w), s.frame_h.eq(tr.frame_h),
         ]
-        for name in ERROR_COUNTERS:
+        for name in ERROR_PORTS:
             cnt, ev = getattr(s, name), getattr(tr, name)
             with m.If(s.clear_errors):
                 m.d.sync += cnt.eq(ev)
-            with m.Elif(ev & (cnt != 0xFFFF)):
+            with m.Elif(ev & (cnt != (1 << ERROR_COUNTER_WIDTH) - 1)):
                 m.d.sync += cnt.eq(cnt + 1)
         return m

@@ -16,6 +16,8 @@ what the front end computes, only when.
 
 import numpy as np
 
+from ..spec.params import FixedParams
+from ..spec.regmap import ERROR_COUNTER_WIDTH, FRAMING_ERRORS
 from .box_model import PPC, frame_to_beats, pack_pixel, unpack_pixel
 from .grey_model import grey_model
 
@@ -28,14 +30,17 @@ CONTROL_FIELDS = ("grey_wr", "grey_wg", "grey_wb", "pos_x", "pos_y", "capture", 
 #: The controls re-latched at the first beat of every line of a frame until
 #: its capture decision.
 LINE_FIELDS = ("pos_x", "pos_y", "capture")
-#: The error counters, as named on the component (``err_<name>``).
-ERROR_NAMES = ("early_tlast", "late_tlast", "missing_sof", "mid_sof")
-_ERR_MAX = (1 << 16) - 1
+#: The error counters (:data:`rtl.spec.regmap.FRAMING_ERRORS`; the component's
+#: ``err_<name>``).
+ERROR_NAMES = tuple(FRAMING_ERRORS)
+_ERR_MAX = (1 << ERROR_COUNTER_WIDTH) - 1
 
 
-def default_controls(**kw):
-    """A full control set: the register file's reset values, box off."""
-    c = dict(grey_wr=77, grey_wg=150, grey_wb=29, pos_x=0, pos_y=0, capture=0, box_en=0,
+def default_controls(params=None, **kw):
+    """A full control set: the register file's reset grey weights (those of
+    ``params``, default :class:`FixedParams`), box off, the rest 0."""
+    wr, wg, wb = (params or FixedParams()).grey_weights
+    c = dict(grey_wr=wr, grey_wg=wg, grey_wb=wb, pos_x=0, pos_y=0, capture=0, box_en=0,
              box_x=0, box_y=0, box_w=0, box_h=0, box_thick=0, box_colour=0)
     unknown = sorted(set(kw) - set(c))
     if unknown:

@@ -2,6 +2,8 @@
 
 import numpy as np
 
+from ..spec.params import FixedParams
+
 __all__ = ["grey_model", "check_weights"]
 
 
@@ -12,8 +14,11 @@ def check_weights(weights):
     return tuple(int(w) for w in weights)
 
 
-def grey_model(rgb, weights=(77, 150, 29)):
+def grey_model(rgb, weights=FixedParams().grey_weights):
     """Grey of an ``(..., 3)`` uint8 RGB array (channel order R, G, B).
+
+    ``weights`` default to those of the default :class:`FixedParams` (the
+    ``GREY_WEIGHTS`` reset value).
 
     The weights are 8-bit unsigned, in 1/256; the sum is rounded half up and
     saturated at 255 (weights summing above 256 are legal and saturate).

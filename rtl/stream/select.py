@@ -16,7 +16,7 @@ from amaranth import Cat, Module, Signal, signed
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from ..spec.params import ilog2, is_pow2
+from ..spec.params import X_WIDTH, Y_WIDTH, check_window, ilog2, is_pow2
 
 __all__ = ["WindowSelect"]
 
@@ -57,11 +57,10 @@ class WindowSelect(wiring.Component):
         selected lane of this beat is the rightmost of its line.
     """
 
-    def __init__(self, win_w=64, win_h=64, *, xb_width=10, y_width=12, pos_x_width=13,
-                 pos_y_width=12, lanes=4):
-        for name, v in (("win_w", win_w), ("win_h", win_h)):
-            if not is_pow2(v) or not 8 <= v <= 1024:
-                raise ValueError(f"{name}={v!r} must be a power of two from 8 to 1024")
+    def __init__(self, win_w=64, win_h=64, *, xb_width=10, y_width=Y_WIDTH, pos_x_width=X_WIDTH,
+                 pos_y_width=Y_WIDTH, lanes=4):
+        check_window("win_w", win_w)
+        check_window("win_h", win_h)
         for name, v in (("xb_width", xb_width), ("y_width", y_width),
                         ("pos_x_width", pos_x_width), ("pos_y_width", pos_y_width)):
             if not isinstance(v, int) or isinstance(v, bool) or not 1 <= v <= 16:

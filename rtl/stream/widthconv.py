@@ -23,7 +23,7 @@ from amaranth import Module, Mux, Signal, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from ..spec.params import is_pow2
+from ..spec.params import check_window, is_pow2
 
 __all__ = ["PixelSerializer", "entry_layout", "big_layout"]
 
@@ -88,9 +88,8 @@ class PixelSerializer(wiring.Component):
     LATENCY = 2
 
     def __init__(self, win_w=64, win_h=64, *, lanes=4):
-        for name, v in (("win_w", win_w), ("win_h", win_h)):
-            if not is_pow2(v) or not 8 <= v <= 1024:
-                raise ValueError(f"{name}={v!r} must be a power of two from 8 to 1024")
+        check_window("win_w", win_w)
+        check_window("win_h", win_h)
         if not is_pow2(lanes) or lanes > 8:
             raise ValueError(f"lanes={lanes!r} must be a power of two up to 8")
         self._w, self._h, self._lanes = win_w, win_h, lanes

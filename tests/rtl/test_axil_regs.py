@@ -5,9 +5,11 @@ back-pressure, against :class:`rtl.axil_regs.RegFileModel`."""
 import random
 
 import pytest
+from amaranth.lib.wiring import In
 from amaranth.sim import Simulator
 
 from rtl.axil_regs import (RESP_OKAY, RESP_SLVERR, AxiLiteRegs, RegFileModel, config_constants)
+from rtl.interfaces import AxiLiteSignature
 from rtl.spec.regmap import ADDR_WIDTH, ID_VALUE, REGISTERS, Field, Register, by_name
 
 CONST = config_constants()
@@ -42,7 +44,13 @@ class Bus:
         ctx.set(self.p("rready"), 1)
 
     def p(self, name):
-        return getattr(self.dut, "s_axi_ctrl_" + name)
+        return getattr(self.dut.s_axi, name)
+
+    def port(self, name):
+        """A watched port: a field port, or ``s_axi.<name>`` of the bus."""
+        if name.startswith("s_axi."):
+            return self.p(name[len("s_axi."):])
+        return getattr(self.dut, name)
 
     def get(self, name):
         return self.ctx.get(self.p(name))
@@ -52,7 +60,7 @@ class Bus:
             self.drive(self.cycle)
         await self.ctx.tick()
         self.cycle += 1
-        self.trace.append({n: self.ctx.get(getattr(self.dut, n)) for n in self.watch})
+        self.trace.append({n: self.ctx.get(self.port(n)) for n in self.watch})
 
     async def idle(self, n):
         for _ in range(n):
@@ -372,7 +380,7 @@ def test_w1c_clear_pulse_even_when_clear_or_set_again():
     """``_clr`` pulses for every written 1, also on a bit already 0 and on
     one set again in the same clock (the core clears its counters)."""
     async def bench(dut, bus, ctx):
-        bus.watch = ("flags_framing_clr", "flags_framing", "s_axi_ctrl_bvalid")
+        bus.watch = ("flags_framing_clr", "flags_framing", "s_axi.bvalid")
         ctx.set(dut.flags_framing_set, 1)
         assert await bus.write(0x03C, 1 << 6) == RESP_OKAY
         ctx.set(dut.flags_framing_set, 0)
@@ -385,7 +393,7 @@ def test_w1c_clear_pulse_even_when_clear_or_set_again():
     trace = simulate(bench)
     highs = [k for k, c in enumerate(trace) if c["flags_framing_clr"]]
     assert len(highs) == 3
-    assert all(trace[k]["s_axi_ctrl_bvalid"] for k in highs)
+    assert all(trace[k]["s_axi.bvalid"] for k in highs)
     assert trace[highs[0]]["flags_framing"] == 1 and trace[-1]["flags_framing"] == 0
 
 
@@ -410,7 +418,7 @@ def test_wo_pulses_exactly_one_clock_and_reads_zero():
     names = [f"command_{f.name}" for f in r.fields]
 
     async def bench(dut, bus, ctx):
-        bus.watch = tuple(names) + ("s_axi_ctrl_bvalid",)
+        bus.watch = tuple(names) + ("s_axi.bvalid",)
         assert await bus.write(r.offset, 0b1010, b_stall=5) == RESP_OKAY
         await bus.idle(4)
         trace = bus.trace
@@ -423,7 +431,7 @@ def test_wo_pulses_exactly_one_clock_and_reads_zero():
         if 0b1010 >> f.lsb & 1:
             assert len(highs) == 1, f"{n} high at clocks {highs}"
             # the pulse comes with the response, not after the B handshake
-            assert trace[highs[0]]["s_axi_ctrl_bvalid"]
+            assert trace[highs[0]]["s_axi.bvalid"]
         else:
             assert highs == [], n
 
@@ -577,18 +585,18 @@ def test_random_traffic_against_model(rng):
 def test_port_list():
     dut = make()
     names = set(dut.signature.members)
-    axi = {"s_axi_ctrl_" + n for n in ("awaddr", "awvalid", "awready", "wdata", "wstrb", "wvalid",
-                                        "wready", "bresp", "bvalid", "bready", "araddr",
-                                        "arvalid", "arready", "rdata", "rresp", "rvalid",
-                                        "rready")}
-    assert axi <= names
+    axi = {"awaddr", "awvalid", "awready", "wdata", "wstrb", "wvalid", "wready", "bresp",
+           "bvalid", "bready", "araddr", "arvalid", "arready", "rdata", "rresp", "rvalid",
+           "rready"}
+    assert set(dut.s_axi.signature.members) == axi
+    assert dut.signature.members["s_axi"] == In(AxiLiteSignature(ADDR_WIDTH))
     assert not any(n.startswith("id_") or n.startswith("config_") for n in names)
     assert "control_operate" in names and "init_pos_x" in names
     assert "flags_framing_set" in names and "flags_framing" in names
     assert "command_soft_reset" in names and "status_busy" in names
-    assert len(dut.s_axi_ctrl_awaddr) == ADDR_WIDTH
+    assert len(dut.s_axi.awaddr) == ADDR_WIDTH
     # every non-constant field has its port(s), and nothing else exists
-    want = set(axi)
+    want = {"s_axi"}
     for r in REGISTERS:
         for f in r.fields:
             n = f"{r.name}_{f.name}".lower()
@@ -606,29 +614,22 @@ def test_default_config_reads_zero_without_constants():
     assert dut.constant("ID", "id") == ID_VALUE
 
 
-def test_custom_map_and_prefix():
+def test_custom_map():
     regs = (Register("A", 0x0, "rw", (Field("x", 4, 4, 3),)),
             Register("B", 0x4, "ro", (Field("k", 0, 8, 0x5A), Field("v", 8, 8))),)
-    dut = AxiLiteRegs(regs, addr_width=4, prefix="s_axi_")
-    assert set(dut.signature.members) >= {"s_axi_awaddr", "a_x", "b_v"}
+    dut = AxiLiteRegs(regs, addr_width=4)
+    assert set(dut.signature.members) >= {"s_axi", "a_x", "b_v"}
+    assert len(dut.s_axi.araddr) == 4
     assert "b_k" not in dut.signature.members        # non-zero reset: constant
 
     async def bench(dut, bus, ctx):
         ctx.set(dut.b_v, 0x77)
         return await bus.read(0x4), await bus.read(0x0), await bus.read(0x8)
 
-    # the Bus helper assumes the default prefix: rename by wrapping
-    class Prefixed:
-        def __init__(self, d):
-            self._d = d
-
-        def __getattr__(self, n):
-            return getattr(self._d, n.replace("s_axi_ctrl_", "s_axi_"))
-
     out = {}
 
     async def tb(ctx):
-        out["r"] = await bench(dut, Bus(Prefixed(dut), ctx), ctx)
+        out["r"] = await bench(dut, Bus(dut, ctx), ctx)
 
     sim = Simulator(dut)
     sim.add_clock(1e-8)
@@ -644,8 +645,6 @@ def test_custom_map_and_prefix():
     (dict(addr_width=2), ValueError, "addr_width=2"),
     (dict(addr_width="12"), TypeError, "'12'"),
     (dict(addr_width=6), ValueError, "addr_width=6"),
-    (dict(prefix=3), TypeError, "prefix=3"),
-    (dict(prefix="s axi"), ValueError, "'s axi'"),
     (dict(constants=[1]), TypeError, "[1]"),
     (dict(constants={"NOPE": {}}), ValueError, "NOPE"),
     (dict(constants={"CONTROL": {"operate": 1}}), ValueError, "CONTROL"),
@@ -665,8 +664,8 @@ def test_port_name_collisions_rejected():
             Register("A", 0x4, "rw", (Field("b_c", 0, 1),)))
     with pytest.raises(ValueError, match="a_b_c"):
         AxiLiteRegs(regs)
-    regs = (Register("S", 0x0, "rw", (Field("axi_ctrl_wdata", 0, 1),)),)
-    with pytest.raises(ValueError, match="s_axi_ctrl_wdata"):
+    regs = (Register("S", 0x0, "rw", (Field("axi", 0, 1),)),)
+    with pytest.raises(ValueError, match="'s_axi'"):
         AxiLiteRegs(regs)
     regs = (Register("A", 0x0, "rw", (Field("x", 0, 1),)), Register("A", 0x4, "rw", ()))
     with pytest.raises(ValueError, match="'A'"):

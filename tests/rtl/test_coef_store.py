@@ -20,20 +20,20 @@ def test_ps_writes_pl_reads_and_back(rng):
 
     async def bench(ctx):
         async def wr(addr, word, we=0xF):
-            ctx.set(dut.bram_coef_addr, addr)
-            ctx.set(dut.bram_coef_din, word)
-            ctx.set(dut.bram_coef_we, we)
-            ctx.set(dut.bram_coef_en, 1)
+            ctx.set(dut.bram.addr, addr)
+            ctx.set(dut.bram.din, word)
+            ctx.set(dut.bram.we, we)
+            ctx.set(dut.bram.en, 1)
             await ctx.tick("coef")
-            ctx.set(dut.bram_coef_en, 0)
-            ctx.set(dut.bram_coef_we, 0)
+            ctx.set(dut.bram.en, 0)
+            ctx.set(dut.bram.we, 0)
 
         async def rd(addr):
-            ctx.set(dut.bram_coef_addr, addr)
-            ctx.set(dut.bram_coef_en, 1)
+            ctx.set(dut.bram.addr, addr)
+            ctx.set(dut.bram.en, 1)
             await ctx.tick("coef")
-            ctx.set(dut.bram_coef_en, 0)
-            return ctx.get(dut.bram_coef_dout)
+            ctx.set(dut.bram.en, 0)
+            return ctx.get(dut.bram.dout)
 
         for addr, word in layout.coef_words(vals[0], vals[1], vals[2], P):
             await wr(addr, word)
@@ -89,13 +89,13 @@ def test_patch_store(rng):
             await ctx.tick()
         ctx.set(dut.pl_we, 0)
         for i in range((patch.size + 3) // 4):
-            ctx.set(dut.bram_patch_addr, 4 * i)
-            ctx.set(dut.bram_patch_en, 1)
-            ctx.set(dut.bram_patch_we, 0xF)  # writes from the PS are ignored
-            ctx.set(dut.bram_patch_din, 0xDEADBEEF)
+            ctx.set(dut.bram.addr, 4 * i)
+            ctx.set(dut.bram.en, 1)
+            ctx.set(dut.bram.we, 0xF)  # writes from the PS are ignored
+            ctx.set(dut.bram.din, 0xDEADBEEF)
             await ctx.tick("patch")
-            ctx.set(dut.bram_patch_en, 0)
-            words.append(ctx.get(dut.bram_patch_dout))
+            ctx.set(dut.bram.en, 0)
+            words.append(ctx.get(dut.bram.dout))
 
     sim = Simulator(dut)
     sim.add_clock(1e-8)

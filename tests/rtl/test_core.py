@@ -17,7 +17,6 @@ from rtl.spec import layout
 from sw_ps.init import InitConfig
 
 P = FixedParams(win_w=16, win_h=16, psr_exclude=5)
-M32 = 0xFFFFFFFF
 
 
 def big_items(grey, px, py, p):
@@ -47,31 +46,31 @@ class CoreBench:
 
     async def coef_write(self, addr, word):
         c, d = self.ctx, self.dut
-        c.set(d.bram_coef_addr, addr)
-        c.set(d.bram_coef_din, word)
-        c.set(d.bram_coef_we, 0xF)
-        c.set(d.bram_coef_en, 1)
+        c.set(d.bram_coef.addr, addr)
+        c.set(d.bram_coef.din, word)
+        c.set(d.bram_coef.we, 0xF)
+        c.set(d.bram_coef.en, 1)
         await c.tick("coef")
-        c.set(d.bram_coef_en, 0)
-        c.set(d.bram_coef_we, 0)
+        c.set(d.bram_coef.en, 0)
+        c.set(d.bram_coef.we, 0)
 
     async def coef_read(self, addr):
         c, d = self.ctx, self.dut
-        c.set(d.bram_coef_addr, addr)
-        c.set(d.bram_coef_en, 1)
+        c.set(d.bram_coef.addr, addr)
+        c.set(d.bram_coef.en, 1)
         await c.tick("coef")
-        c.set(d.bram_coef_en, 0)
+        c.set(d.bram_coef.en, 0)
         await c.tick("coef")
-        return c.get(d.bram_coef_dout)
+        return c.get(d.bram_coef.dout)
 
     async def patch_read(self, addr):
         c, d = self.ctx, self.dut
-        c.set(d.bram_patch_addr, addr)
-        c.set(d.bram_patch_en, 1)
+        c.set(d.bram_patch.addr, addr)
+        c.set(d.bram_patch.en, 1)
         await c.tick("patch")
-        c.set(d.bram_patch_en, 0)
+        c.set(d.bram_patch.en, 0)
         await c.tick("patch")
-        return c.get(d.bram_patch_dout)
+        return c.get(d.bram_patch.dout)
 
     async def wait(self, sig, limit=400000):
         for _ in range(limit):

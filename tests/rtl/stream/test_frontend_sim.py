@@ -10,8 +10,8 @@ import pytest
 from amaranth.sim import Simulator
 
 from rtl.stream.box_model import big_window_pixels
-from rtl.stream.frontend import ERROR_COUNTERS, VideoFrontEnd
-from rtl.stream.frontend_model import (CONTROL_FIELDS, LINE_FIELDS, FrontEndModel,
+from rtl.stream.frontend import ERROR_PORTS, VideoFrontEnd
+from rtl.stream.frontend_model import (CONTROL_FIELDS, ERROR_NAMES, LINE_FIELDS, FrontEndModel,
                                        default_controls, flatten_lines, frame_lines, window_top)
 from rtl.stream.grey_model import grey_model
 
@@ -79,7 +79,7 @@ def simulate(dut, beats, ctls, prng, *, idle=0.0, stall=0.0, big_stall=0.0, clea
         k = 0
         for i, (wd, u, l) in enumerate(beats):
             while prng.random() < idle:
-                ctx.set(dut.s_axis_video_tvalid, 0)
+                ctx.set(dut.s_axis_video.tvalid, 0)
                 if prng.random() < 0.2:
                     set_ctl(ctx, garbage_controls(prng))
                 if prng.random() < churn:
@@ -96,14 +96,14 @@ def simulate(dut, beats, ctls, prng, *, idle=0.0, stall=0.0, big_stall=0.0, clea
                 if i in moves:
                     set_ctl(ctx, moves[i])
             res["line_in"].append(dict(cur))
-            ctx.set(dut.s_axis_video_tvalid, 1)
-            ctx.set(dut.s_axis_video_tdata, wd)
-            ctx.set(dut.s_axis_video_tuser, u)
-            ctx.set(dut.s_axis_video_tlast, l)
+            ctx.set(dut.s_axis_video.tvalid, 1)
+            ctx.set(dut.s_axis_video.tdata, wd)
+            ctx.set(dut.s_axis_video.tuser, u)
+            ctx.set(dut.s_axis_video.tlast, l)
             ctx.set(dut.clear_errors, int(clear_at == i))
-            await ctx.tick().until(dut.s_axis_video_tready)
+            await ctx.tick().until(dut.s_axis_video.tready)
             ctx.set(dut.clear_errors, 0)
-        ctx.set(dut.s_axis_video_tvalid, 0)
+        ctx.set(dut.s_axis_video.tvalid, 0)
         st["done"] = True
 
     async def snk(ctx):
@@ -112,12 +112,12 @@ def simulate(dut, beats, ctls, prng, *, idle=0.0, stall=0.0, big_stall=0.0, clea
             assert st["cycle"] < max_cycles, f"no progress after {max_cycles} clocks"
             mr = int(prng.random() >= stall)
             br = int(prng.random() >= big_stall)
-            ctx.set(dut.m_axis_video_tready, mr)
+            ctx.set(dut.m_axis_video.tready, mr)
             ctx.set(dut.big.ready, br)
             (_, _, sv, sr, mv, md, mu, ml, bv, bp, sof, eof, bd, ba) = await ctx.tick().sample(
-                dut.s_axis_video_tvalid, dut.s_axis_video_tready,
-                dut.m_axis_video_tvalid, dut.m_axis_video_tdata, dut.m_axis_video_tuser,
-                dut.m_axis_video_tlast, dut.big.valid, dut.big.payload,
+                dut.s_axis_video.tvalid, dut.s_axis_video.tready,
+                dut.m_axis_video.tvalid, dut.m_axis_video.tdata, dut.m_axis_video.tuser,
+                dut.m_axis_video.tlast, dut.big.valid, dut.big.payload,
                 dut.sof, dut.eof, dut.big_done, dut.big_abort)
             st["cycle"] += 1
             if sv and not sr:
@@ -133,7 +133,7 @@ def simulate(dut, beats, ctls, prng, *, idle=0.0, stall=0.0, big_stall=0.0, clea
                 res["t_big"].append(st["cycle"])
             res["pulses"].update(sof=sof, eof=eof, done=bd, abort=ba)
             quiet = quiet + 1 if st["done"] and not mv and not bv else 0
-        for name in ERROR_COUNTERS + ("frame_count", "frame_w", "frame_h", "in_sync"):
+        for name in ERROR_PORTS + ("frame_count", "frame_w", "frame_h", "in_sync"):
             res["status"][name] = ctx.get(getattr(dut, name))
 
     sim = Simulator(dut)
@@ -159,8 +159,8 @@ def check_against_model(dut, beats, ctls, res, clear_at=None):
     exp_big = [tuple(int(x) for x in p) for p in model.delivered()]
     assert res["big"] == exp_big, first_diff(res["big"], exp_big)
     st = res["status"]
-    for name in ERROR_COUNTERS:
-        assert st[name] == model.errors[name[4:]], name
+    for name, port in zip(ERROR_NAMES, ERROR_PORTS):
+        assert st[port] == model.errors[name], port
     assert (st["frame_count"], st["frame_w"], st["frame_h"], st["in_sync"]) == \
         (model.frame_count, model.frame_w, model.frame_h, int(model.in_sync))
     p = res["pulses"]
