@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 # mosse4k: every target bootstraps its own virtual environment on first use.
 PYTHON_SYS ?= python3
 VENV       := .venv

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """cocotb regression of the emitted :class:`rtl.axil_regs.AxiLiteRegs` driven
 by cocotbext-axi's ``AxiLiteMaster``, checked against
 :class:`rtl.axil_regs.RegFileModel`.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """cocotb regression of the emitted R2^2SDF core against the bit-exact model.
 
 Parameters arrive in ``COCOTB_PARAMS``: n, width, twiddle_width, rounding,

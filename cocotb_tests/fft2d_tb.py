@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """cocotb regression of the emitted 2-D transform against the bit-exact model.
 
 Parameters (``COCOTB_PARAMS``): w, h, width, twiddle_width, rounding, seed,

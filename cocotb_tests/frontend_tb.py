@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """cocotb regression of the emitted :class:`rtl.stream.frontend.VideoFrontEnd`.
 
 cocotbext-axi drives ``s_axis_video`` and takes ``m_axis_video`` (one 96-bit

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Shared cocotb test-bench pieces: pause patterns and the FFT stream TB."""
 
 import itertools

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """pytest entry: the AXI4-Lite register slave's emitted Verilog under Icarus
 and Verilator (cocotbext-axi master), and ``verilator --lint-only -Wall``."""
 

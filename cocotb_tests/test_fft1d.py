@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """pytest entry: the R2^2SDF core's emitted Verilog under Icarus and
 Verilator, one build per parameter set."""
 

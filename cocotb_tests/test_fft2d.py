@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """pytest entry: the 2-D transform's emitted Verilog under Icarus and
 Verilator (64x64 and one other size)."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """pytest entry: the video front end's emitted Verilog under Icarus and
 Verilator, one build per parameter set; the full 3840x2160 frame runs on
 Verilator only, in a build of its own so that it overlaps the others."""

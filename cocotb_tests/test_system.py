@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """pytest entry of the full-system co-simulation (sim/cosim/system_tb.py):
 frames through the emitted Verilog, the PS side run by the PS driver's own
 sequences (sw_ps.driver over AXI), every frame's position, peak and PSR equal

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Test tops: flat AXI4-Stream names around internal ``amaranth.lib.stream``
 interfaces, so that cocotbext-axi drives them (``s_axis_*``, ``m_axis_*``)."""
 

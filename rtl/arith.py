@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """HDL counterparts of ``rtl/spec/fixed.py``: rounding shifts and saturation as
 Amaranth expressions, bit-exact with the numpy functions of the same name."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """AXI4-Lite slave for the control and status registers, elaborated from
 :data:`rtl.spec.regmap.REGISTERS`.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Correlation product ``P = F * Hc`` on the spectrum stream (the paper's
 "Complex Mult" with H*), bit-exact with :func:`rtl.cmul_model.cmul_model`.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Bit-exact model of the correlation product ``P = F * Hc``.
 
 ``Hc = A / (B + reg)`` is the paper's ``H*`` (eq. 5); it is stored for the

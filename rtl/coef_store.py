@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """BRAM A, B and Hc: the coefficient store, with the PS's BRAM port.
 
 Five memories of ``n_coef`` 64-bit words (A real, A imaginary, B, Hc real,

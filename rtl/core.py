@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The tracker core: everything between the captured big window and the new
 position, A, B and Hc (paper Fig. 3 and 4, red and blue blocks), as one
 time-multiplexed datapath.

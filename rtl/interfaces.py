@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The bus interfaces between the tracker's components, declared once.
 
 Each is a :class:`wiring.Signature` seen from the side that drives the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """BRAM PATCH TO PS: the grey patch, written by the PL a pixel at a time and
 read by the PS through its AXI BRAM Controller (``BRAM_PORTB``,
 :class:`rtl.interfaces.BramPortSignature`, 32-bit, byte address, one clock

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Peak search and peak-to-sidelobe ratio of the response, bit-exact with
 :mod:`rtl.peak_model`.
 

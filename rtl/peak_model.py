@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Bit-exact model of the peak search, the displacement and the PSR.
 
 Peak: the largest response value; ties go to the first in raster order

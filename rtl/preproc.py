@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Window preprocessing: log LUT, statistics, normalisation, Hanning window.
 
 The arithmetic is :func:`rtl.preproc_model.preprocess` bit for bit. The

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Bit-exact model of the window preprocessing (the executable spec).
 
 For one ``win_h x win_w`` window of grey pixels ``p`` (uint8):

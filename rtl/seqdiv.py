@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Sequential unsigned divider: one quotient bit per clock, saturating."""
 
 from amaranth import Cat, Module, Mux, Signal

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Sequential multiplier: one multiplier bit per clock (shift and add)."""
 
 from amaranth import Module, Mux, Signal, unsigned

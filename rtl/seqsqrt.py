@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Sequential integer square root: one result bit per clock."""
 
 import math

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """``mosse_tracker``: the PL design of the ZCU104, front end + core +
 registers, with flat port names so that Vivado's IP packager infers every
 interface:

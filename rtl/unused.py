@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Inputs a component ignores on purpose, said so in the netlist."""
 
 from amaranth.hdl import Cat, Signal

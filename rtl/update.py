@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Filter update and the division ``Hc = A / (B + reg)`` (paper eqs. 5-7),
 bit-exact with :mod:`rtl.update_model`.
 

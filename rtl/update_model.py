@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Bit-exact model of the filter update and of the division ``Hc = A / (B + reg)``.
 
 Update (eqs. 6-7, eta = 2**-eta_shift, done by shifts), per half-plane entry::

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Reads a window (or the patch) back from the big-window buffer with
 clamped coordinates, one pixel per clock, in raster order.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Error of the bit-exact model against float64, stage by stage.
 
 Both pipelines see the same integer grey windows at the same positions, so

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """``make bench``: figures, printed and written to ``build/bench/bench.json``.
 
 * simulated clocks per second and seconds per 4K frame

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """FFT accuracy against ``numpy.fft`` as SQNR (dB), over data and twiddle
 widths: the table of ``docs/fft.md``.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """One-pass evaluation (OPE) metrics, as in the OTB benchmark.
 
 * centre error: Euclidean distance between box centres, in pixels;

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Bit-exact model of the PL tracker: one frame step, composed of the
 per-component models in ``rtl/`` (each the single source of truth of its
 function).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Loader for sequences in OTB layout: ``img/*.jpg`` (or .png) in name order
 and ``groundtruth_rect.txt`` with one ``x,y,w,h`` line a frame (comma, tab or
 space separated)."""

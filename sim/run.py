@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """``make sim``: run a synthetic 4K sequence through the tracker and report.
 
 Backends

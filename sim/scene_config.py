@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The configuration of a synthetic underwater scene (:class:`SceneConfig`)
 and the attribute names; split from :mod:`sim.scenes`, which re-exports
 them."""

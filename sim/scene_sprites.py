@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The sprites a synthetic scene draws: the fish-like target (and its
 distractors) and the occluders; split from :mod:`sim.scenes`."""
 

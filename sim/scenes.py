@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Deterministic synthetic underwater video with ground truth.
 
 A :class:`Scene` renders a textured fish-like target swimming over a seabed,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Underwater image degradation: the physical effects shared by the synthetic
 scenes (``sim/scenes.py``) and the "underwater-ize" transform of real video.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Raw frame files of the HDL video source and sink (``tb_mosse.v``).
 
 A beat is 4 pixels, each 24 bits in the Xilinx video order (G [7:0],

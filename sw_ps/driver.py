@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The PS driver, sans IO: every task of the ARM as one sequence of
 register and BRAM operations.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """float64 building blocks of MOSSE shared by the PS initialisation and the
 float reference tracker.
 

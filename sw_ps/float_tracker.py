@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """float64 MOSSE reference tracker (Bolme et al.; seed paper section III).
 
 Same structure and conventions as the bit-exact model (``sim/model.py``) but

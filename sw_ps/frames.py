@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Validation of frames and boxes shared by every tracker entry point."""
 
 import numpy as np

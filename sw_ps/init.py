@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """PS-side filter initialisation (eq. 4 of the paper) and fixed-point conversion.
 
 Input: the ``patch_h x patch_w`` grey patch (96x96 for a 64x64 window) that

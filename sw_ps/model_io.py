@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The Python models the PS driver runs against, and the synchronous runner.
 
 :class:`BramBus` puts a 32-bit bus in front of the two BRAM models

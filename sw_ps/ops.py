@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The operations of the sans-IO PS driver (:mod:`sw_ps.driver`).
 
 A driver sequence is a generator that yields these small objects and

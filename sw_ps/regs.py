@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The PS driver's view of the control registers (``s_axi_ctrl``).
 
 Offsets and field constants are written out here as a driver author would

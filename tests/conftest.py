@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Shared fixtures: seeded generators whose seed is reported on failure."""
 
 import numpy as np

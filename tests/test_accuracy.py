@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The bit-exact model against float64, held to 3x the figures that
 docs/fixed_point.md states (measured on the default sequence)."""
 

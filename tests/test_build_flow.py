@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The Verilog flow of ``rtl/flow/build.py`` keeps Amaranth's semantics.
 
 A combinational block with every kind of operand the ``widen_map.v`` rules

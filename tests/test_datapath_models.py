@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Per-function bit-exact models: preprocessing, correlation product, peak
 and PSR, update and division; each against exact rationals or float64."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """``make eval`` in small: short synthetic sequences, Car4 trimmed, bad inputs,
 the underwater-ize transform and the tracker registry.
 

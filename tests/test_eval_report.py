@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """docs/evaluation.md from small fake results (no video, no tracking): the
 template renders, its words follow the numbers, a missing figure is a
 KeyError naming it; and the exit status of ``python -m sim.eval``."""

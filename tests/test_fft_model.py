@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The FFT model against numpy, against an independent scalar rendering of
 the same R2^2 structure, and on its exactly predictable inputs."""
 

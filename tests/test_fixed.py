@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 from fractions import Fraction
 import math
 

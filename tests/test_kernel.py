@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The compiled kernel (``sim.kernel``) against the numpy models it copies.
 
 Every function on seeded random inputs (the seed is attached to a failure

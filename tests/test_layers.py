@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The import layers of docs/architecture.md, checked with import-linter.
 
 The contracts live in ``pyproject.toml``. These tests run them on the tree,

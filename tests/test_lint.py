@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """`make lint` as a test: verilator --lint-only -Wall on the emitted top
 level, with only the documented waivers of rtl/flow/lint_waivers.vlt."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Every make target that ``make help`` advertises or ``.PHONY`` declares has a rule."""
 
 import pathlib

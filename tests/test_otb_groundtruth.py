@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Ground-truth problems in an OTB folder are reported with the sequence, the
 line and how the frame is scored; a frame of another size stops the sequence."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """PS side: initialisation, fixed-point conversion, BRAM layout and driver."""
 
 import numpy as np

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The sans-IO PS driver (sw_ps.driver) on the Python models: the register
 file model of rtl.axil_regs, the BRAM models of sw_ps.model_io, and a PL
 stand-in built from the bit-exact tracker. The same sequences run on the RTL

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The register map's generated outputs and hand-written copies agree with
 ``rtl/spec/regmap.py``: ``docs/registers.md`` is fresh, the C header compiles and
 carries every value, and the PS driver's constants match both ways."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """``python -m sim.run`` answers bad input with one clear line and exit status 2."""
 
 import pytest

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Synthetic underwater scenes: determinism, ground truth, degradations, OTB output."""
 
 import dataclasses

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Every source file carries the project's SPDX licence line (LICENSE: BSD-2-Clause)."""
 
 import pathlib

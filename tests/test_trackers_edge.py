@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Both trackers at the frame borders, on degenerate content and on bad input."""
 
 import numpy as np

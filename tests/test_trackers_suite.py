@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Both trackers on the easy synthetic suite: the float reference tracks,
 and the bit-exact model stays within a pixel of it."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """2-D FFT/IFFT of a ``W x H`` block: rows, a working memory, columns.
 
 Natural raster order in, natural raster order out; the arithmetic is

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Bit-exact model of the streaming radix-2^2 SDF FFT and of the 2-D transform.
 
 This is the single source of truth for the FFT arithmetic: the Amaranth core

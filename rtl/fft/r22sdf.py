@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Streaming radix-2^2 single-path delay-feedback FFT core (R2^2SDF).
 
 One complex sample per clock in natural order, one per clock out in

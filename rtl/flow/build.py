@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """``make verilog`` and ``make lint``.
 
 ``verilog`` writes ``build/verilog/mosse_tracker.v`` (the ZCU104 design) and

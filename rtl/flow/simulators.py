@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Build and run cocotb regressions of emitted Verilog.
 
 pytest owns the parameter sweeps; each parameter set gets its own build

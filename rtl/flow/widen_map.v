@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-2-Clause
 // Techmap rules for rtl/flow/build.py: every operand width written out explicitly.
 // Each rule maps a cell to the same cell type (_TECHMAP_PLACEHOLDER_ takes the type of
 // the cell it replaces) with equal operand widths, extending or truncating an operand

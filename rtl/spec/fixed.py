@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Exact fixed-point primitives shared by every bit-exact model.
 
 Two number representations are used:

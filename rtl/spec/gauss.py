@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The desired response and its stored spectrum (the Gauss ROM).
 
 The desired response ``g`` is a Gaussian of ``gauss_sigma`` pixels centred on

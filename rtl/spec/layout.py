@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Word layout of the two PS-facing BRAMs (documented in ``docs/bram_layout.md``).
 
 Coefficient BRAM ("H FROM PS")

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The one frozen set of word widths, scalings and rounding modes.
 
 Every bit-exact model in ``rtl/`` and ``sim/`` and every Amaranth component

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Generate the register documentation and the C header from
 :data:`rtl.spec.regmap.REGISTERS`.
 

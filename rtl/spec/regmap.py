@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The control and status register map, declared once, as data.
 
 ``docs/registers.md`` and the C header of ``make verilog`` are generated from

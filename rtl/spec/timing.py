@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Video timing of the hardware: the clock, the rasters, the frame budget.
 
 The one definition of these figures: the benches (``sim/bench.py``,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Rectangle outline overlay on the video beats, bit-exact to
 :func:`rtl.stream.box_model.draw_box`.
 

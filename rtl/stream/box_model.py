@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Numpy models of the video front end at pixel level.
 
 * :func:`draw_box`: the rectangle outline the PL draws on the output video.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Frame and line tracking of an AXI4-Stream video input, with its error checks.
 
 Works on accepted beats (``accept``) of 4 pixels. ``tuser`` marks the first

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Video front end of the PL: pass-through with box overlay, framing checks and
 the big-window capture (paper section IV-B).
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Beat-level reference of :class:`rtl.stream.frontend.VideoFrontEnd`.
 
 The numpy models (:mod:`rtl.stream.box_model`, :mod:`rtl.stream.grey_model`,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """RGB to grey for several pixels a clock, bit-exact to :mod:`rtl.stream.grey_model`.
 
 ``grey = min(255, (wr*R + wg*G + wb*B + 128) >> 8)``. Two pipeline stages,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Bit-exact model of RGB to grey: ``min(255, (wr*R + wg*G + wb*B + 128) >> 8)``."""
 
 import numpy as np

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Lane selection of the big and the tracking window for one video beat.
 
 A beat carries ``lanes`` pixels ``x = lanes*xb + p`` of line ``y``. The big

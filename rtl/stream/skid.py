@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Two-entry skid buffer: a registered stream stage with a registered ready.
 
 ``o`` is driven straight from flops, and ``i.ready`` is a flop too, so

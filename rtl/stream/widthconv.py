@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """4 -> 1 width converter of the big-window capture.
 
 The FIFO in front of it holds one *entry* per video beat that has pixels of the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Bit-exact model of window selection at the frame borders.
 
 A window of ``w x h`` pixels centred at ``(cx, cy)`` has its origin at

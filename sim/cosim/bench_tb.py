@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Speed of the cocotbext-axi-driven video path: AxiStreamSource and
 AxiStreamSink on mosse_tracker's video ports, cocotb's clock, Python on
 every clock. Parameters: lines, width, result (JSON path)."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Emulation of Xilinx's AXI BRAM Controller for cocotb.
 
 An AXI4-Lite slave (cocotbext-axi ``AxiLiteSlave`` with this module's

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The PS driver's sequences (:mod:`sw_ps.driver`) over AXI on the emitted RTL.
 
 :class:`CocotbRunner` is the async counterpart of

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The RTL backend of ``make sim``: the cocotb system test of the emitted
 Verilog (``sim/cosim/system_tb.py``) on Verilator or Icarus, with the
 bit-exact model alongside.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Full-system co-simulation of ``mosse_tracker`` (tb_mosse.v around it).
 
 Synthetic frames stream through the emitted Verilog at

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """``make eval``: one-pass evaluation (OPE) of the hardware tracker against
 correlation-filter and Siamese peers, on synthetic underwater 4K video and on
 real sequences in OTB layout (optionally "underwater-ized").

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """``python -m sim.eval``: see :mod:`sim.eval.cli`."""
 
 import sys

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The common tracker interface: one adapter class per kind of tracker.
 
 The evaluation drives every tracker through :class:`TrackerAdapter`, so

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """results.json from the per-sequence outputs of the runner, and the two
 queries every renderer asks of it (which trackers ran, which sequences were
 scored)."""

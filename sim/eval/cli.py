@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The command line: ``python -m sim.eval``.
 
 :func:`main` parses, runs and writes, and returns the results (the tests

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The figures and the comparative words of a run, by key, for the report
 template (:mod:`sim.eval.report`).
 

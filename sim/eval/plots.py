@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The plots of a run: precision and success curves per scope, and accuracy
 against speed."""
 

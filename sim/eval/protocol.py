@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The evaluation's protocol constants: the hardware's frame rate, the PSR
 gate, the attribute names, the RTL check and the sequence groups.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The tracker registry: :data:`TRACKERS`, the options every build sees and
 the builders (which raise :class:`~sim.eval.adapters.TrackerUnavailable`
 when a tracker cannot run here)."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """results.md and docs/evaluation.md.
 
 The page's prose is ``report_template.md`` next to this file: sections that

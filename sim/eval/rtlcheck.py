@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The RTL check: ``mosse4k-rtl`` (the emitted Verilog under Verilator)
 against ``mosse4k-hw`` (the bit-exact model) frame by frame on the same
 frames, and its place in results.json."""

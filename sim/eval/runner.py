@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Running the trackers: one sequence in lockstep (:func:`evaluate_sequence`),
 many in worker processes, and the whole evaluation or only the RTL check."""
 

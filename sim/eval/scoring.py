@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Scoring one tracker's run on one sequence and averaging over sequences."""
 
 import numpy as np

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Sequence sources: the synthetic suite, OTB folders and their
 underwater-ized copies behind one picklable :class:`SourceSpec`, and the
 resolution of the RTL check's ``NAME[:N]`` items."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The markdown tables of a run and the RTL check's computed paragraphs
 (their wording is chosen from the numbers)."""
 

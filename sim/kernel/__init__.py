@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """A compiled, bit-exact copy of the system model's hot path.
 
 ``mosse_kernel.c`` implements, operation by operation, four of the numpy

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """CPU speed of the bit-exact system model, with and without the kernel.
 
 ``python -m sim.kernel.bench`` prints the steps per second of

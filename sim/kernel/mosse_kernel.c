@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-2-Clause
 /*
  * mosse_kernel.c -- a compiled copy of the tracker's hot bit-exact models.
  *

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Amaranth-simulator helpers shared by the stream-component tests."""
 
 import pytest

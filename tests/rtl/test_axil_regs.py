@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """AXI4-Lite register slave in the Amaranth simulator: reset values, access
 kinds, byte strobes, w1c priority, wo pulses, SLVERR, channel ordering and
 back-pressure, against :class:`rtl.axil_regs.RegFileModel`."""

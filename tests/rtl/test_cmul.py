@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Correlation multiplier against cmul_model, with a model BRAM Hc."""
 
 import numpy as np

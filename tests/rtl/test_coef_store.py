@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Coefficient and patch stores: the PS port's layout, strobes and
 read-only parts, against rtl.spec.layout."""
 

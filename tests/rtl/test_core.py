@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Tracker core in the Amaranth simulator over several frame steps, every
 result bit-exact against the system model (FixedTracker): the filter
 derived from A/B written through the PS port, position, peak, PSR, A, B and

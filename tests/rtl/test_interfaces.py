@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The bus signatures of rtl/interfaces.py and their flattening to Vivado's
 names: members and directions, equality, argument checks, and a pass-through
 of a flipped interface with a narrower flat address."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Peak search and PSR against peak_model / psr_model, reading the
 exclusion square through a model of the IFFT's auxiliary port."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Preprocessor in the Amaranth simulator, bit-exact against the model."""
 
 import numpy as np

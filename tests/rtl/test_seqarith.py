@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Sequential divider, square root and multiplier against exact integers."""
 
 import math

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The top level in the Amaranth simulator: the register file resets to the
 parameters, so a non-default ``FixedParams.grey_weights`` reaches the front
 end's grey conversion after reset exactly as :func:`grey_model` computes it

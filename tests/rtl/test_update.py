@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Update unit (A/B update and Hc division) against update_model and
 divide_model, over a model coefficient store."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Window read-back from the big-window buffer, against extract_window."""
 
 import numpy as np

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-2-Clause
 // System test bench around mosse_tracker: an HDL clock and an HDL video
 // source/sink, so that 4K frames stream without Python on every clock.
 //

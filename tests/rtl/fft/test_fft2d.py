@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """2-D transform in the Amaranth simulator: bit-exact against the model,
 latency and block period as stated, gaps and back-pressure, aux reads."""
 

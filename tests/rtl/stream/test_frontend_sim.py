@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The whole video front end in the Amaranth simulator against the beat-level
 reference: random good and bad streams, latency, throughput, back-pressure,
 and the late latching of the position and capture request."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Grey conversion of 4 lanes in the Amaranth simulator, bit-exact to grey_model."""
 
 import numpy as np

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The stream-side numpy models and the beat-level front-end reference."""
 
 import numpy as np

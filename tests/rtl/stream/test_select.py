@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Lane selection of the big and tracking windows (xInBigRange/yInBigRange,
 xInRange/yInRange) against the numpy model, at every alignment modulo 4, at
 the frame edges and corners and partly or wholly outside the frame."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Skid buffer: nothing lost or duplicated under random valid/ready."""
 
 import random

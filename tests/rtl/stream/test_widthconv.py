@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The 4 -> 1 width converter of the big-window capture in the Amaranth simulator."""
 
 import random
