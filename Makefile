@@ -10,13 +10,14 @@ SEQ    ?=
 SIM    ?= verilator
 JOBS   ?= auto
 
-.PHONY: all venv sim test test-fast lint-imports bench synth verilog lint eval scenes docs clean distclean help
+.PHONY: all venv sim test test-fast formal lint-imports bench synth verilog lint eval scenes docs clean distclean help
 
 help:
 	@echo "make all          - verilog, lint, docs and test"
 	@echo "make sim          - run the default synthetic 4K sequence (FRAMES=, SEQ=, SIM=verilator|icarus|model)"
 	@echo "make test         - all tests (pytest, cocotb, lint, import layers)"
 	@echo "make test-fast    - the tests without the long 4K simulations (pytest -m \"not long\")"
+	@echo "make formal       - the formal proofs (SymbiYosys), prints each one's runtime"
 	@echo "make lint-imports - the import-layer contracts of pyproject.toml"
 	@echo "make bench        - benchmarks, writes build/bench/bench.json"
 	@echo "make synth        - Yosys synth_xilinx resource counts, writes build/synth/resources.json"
@@ -45,6 +46,9 @@ test: $(STAMP)
 
 test-fast: $(STAMP)
 	$(PY) -m pytest -n $(JOBS) -q -m "not long"
+
+formal: $(STAMP)
+	$(PY) -m rtl.formal --out build/formal
 
 lint-imports: $(STAMP)
 	$(VENV)/bin/lint-imports
