@@ -26,9 +26,16 @@ decided at the big window's first in-frame row (captured from there, or not
 at all). The tracker core then only has to finish frame ``k`` before frame
 ``k + 1``'s window begins, not before its start of frame (``docs/stream.md``,
 "Controls and their latching").
+
+``soft_reset`` (``COMMAND.soft_reset`` of the register file) resets the
+capture only: the position and capture latches, the capture bookkeeping,
+the capture flags of the beats in flight, the FIFO and the converter. The
+video registers (stages A to C, the skid buffer), the box overlay, the
+framing state and the counters carry on, so the video is never touched.
 """
 
 from amaranth import Cat, Module, Mux, ResetSignal, Signal
+from amaranth.hdl import ResetInserter
 from amaranth.lib import data, fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -88,6 +95,9 @@ class VideoFrontEnd(wiring.Component):
         first line at or below ``max(pos_y - win_h, 0)``), then held until
         the next start of frame.
     clear_errors : In(1)
+    soft_reset : In(1)
+        Reset the capture state this clock (the big stream restarts clean,
+        the consumer is reset with it); the video is not affected.
     big : Out(stream.Signature(big_layout(win_w, win_h)))
         In-frame pixels of the big window, one a clock, raster order.
     frame_w : Out(X_WIDTH), frame_h : Out(Y_WIDTH), frame_count : Out(32)
@@ -113,7 +123,7 @@ class VideoFrontEnd(wiring.Component):
             "box_en": In(1), "box_x": In(X_WIDTH), "box_y": In(Y_WIDTH),
             "box_w": In(BOX_SIZE_WIDTH), "box_h": In(BOX_SIZE_WIDTH),
             "box_thick": In(2), "box_colour": In(24),
-            "clear_errors": In(1),
+            "clear_errors": In(1), "soft_reset": In(1),
             "big": Out(stream.Signature(big_layout(win_w, win_h))),
             "frame_w": Out(X_WIDTH), "frame_h": Out(Y_WIDTH), "frame_count": Out(32),
             "sof": Out(1), "eof": Out(1), "big_done": Out(1), "big_abort": Out(1),
@@ -179,15 +189,19 @@ class VideoFrontEnd(wiring.Component):
         m.submodules.grey = grey = GreyLanes(PPC)
         m.submodules.skid = skid = SkidBuffer(98)
         elay = entry_layout(w, h, PPC)
-        m.submodules.fifo = fq = fifo.SyncFIFOBuffered(width=elay.size, depth=self.fifo_depth)
-        m.submodules.ser = ser = PixelSerializer(w, h, lanes=PPC)
+        fq = fifo.SyncFIFOBuffered(width=elay.size, depth=self.fifo_depth)
+        ser = PixelSerializer(w, h, lanes=PPC)
+        # the big stream's queue and converter hold nothing but capture state
+        m.submodules.fifo = ResetInserter({"sync": self.soft_reset})(fq)
+        m.submodules.ser = ResetInserter({"sync": self.soft_reset})(ser)
 
         en = Signal()          # stages A, B and C advance
         accept = Signal()
         s = self
         vi, vo = s.s_axis_video, s.m_axis_video
         m.d.comb += [
-            # nothing is taken (and lost) while in reset
+            # nothing is taken (and lost) while in (hard) reset; a soft
+            # reset does not stop the video
             vi.tready.eq(en & ~ResetSignal()),
             accept.eq(vi.tvalid & vi.tready),
             tr.accept.eq(accept), tr.tuser.eq(vi.tuser), tr.tlast.eq(vi.tlast),
@@ -311,6 +325,14 @@ class VideoFrontEnd(wiring.Component):
             ]
         w_e = Signal(elay)
         m.d.comb += [w_e.eq(c_e), w_e.grey.eq(grey.grey)]
+
+        # -- soft reset: forget the capture, keep every beat. The beats in
+        #    stages A to C stay as they are but lose their capture flags
+        #    (placed after the stage logic: these assignments win). --
+        with m.If(s.soft_reset):
+            m.d.sync += [pos_x.eq(0), pos_y.eq(0), decided.eq(0),
+                         live.eq(0), started.eq(0), pend.eq(0),
+                         a_f.start.eq(0), b_f.start.eq(0), c_push.eq(0)]
 
         # -- C: to the skid buffer and the FIFO, together or not at all --
         m.d.comb += [
