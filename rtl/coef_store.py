@@ -16,12 +16,22 @@ Hc imaginary), each true dual port:
   forces the read data to 0.
 
 The PL writes A and B only while it updates them and Hc only while it
-derives it, and the PS writes only while the core is idle (software
-protocol), so no port ever reads a half-written entry.
+derives it. The PS may write only while the core is idle: ``ps_block``
+(``sync``, the core's busy) is synchronised into ``coef`` and, while it is
+high, a PS write to A or B is ignored (a 64-bit entry is written as two
+32-bit halves, so a write during an update would tear it or be absorbed into
+it, and same-address accesses from both ports on unrelated clocks collide
+in a real BRAM) and ``ps_refused`` pulses once in ``sync`` (a req/ack
+handshake, so a refusal is never lost to the clock crossing). The core
+rises ``ps_block`` thousands of clocks before an update touches A and B and
+as it starts a derive; a write racing a derive command within the two
+synchroniser clocks is the one case not caught, and the PS never sends one
+(it writes, then commands).
 """
 
 from amaranth import C, Cat, Module, Mux, Signal, signed
 from amaranth.lib import wiring
+from amaranth.lib.cdc import FFSynchronizer
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
@@ -50,6 +60,10 @@ class CoefStore(wiring.Component):
         The PS port (``coef`` domain).
     pl_addr, pl_rd_<part>, pl_wd_<part>, pl_we_<part>
         The PL port (``sync``), ``<part>`` in :data:`PARTS`.
+    ps_block : In(1)
+        ``sync``: refuse PS writes (the core is busy).
+    ps_refused : Out(1)
+        ``sync``: one-clock pulse, a PS write was refused.
     """
 
     def __init__(self, params=None):
@@ -60,6 +74,7 @@ class CoefStore(wiring.Component):
         sig = {
             "pl_addr": In(range(p.n_coef)),
             "bram": In(BramPortSignature(32, clock=False)),
+            "ps_block": In(1), "ps_refused": Out(1),
         }
         for name, _, _ in PARTS:
             sig[f"pl_rd_{name}"] = Out(signed(p.coef_width))
@@ -92,6 +107,7 @@ class CoefStore(wiring.Component):
         m.d.coef += [sel_part.eq(Mux(ps.en, part, sel_part)),
                      sel_half.eq(Mux(ps.en, half, sel_half)),
                      sel_ok.eq(Mux(ps.en, in_range, sel_ok))]
+        block = self._refusal(m, ps, part, in_range)
         ps_data = {}
         for name, pnum, writable in PARTS:
             mem = Memory(shape=p.coef_width, depth=n, init=[])
@@ -107,7 +123,7 @@ class CoefStore(wiring.Component):
             ps_data[pnum] = ps_r.data
             if writable:
                 ps_w = mem.write_port(domain="coef", granularity=8)
-                sel = ps.en & (part == pnum) & in_range
+                sel = ps.en & (part == pnum) & in_range & ~block
                 m.d.comb += [
                     ps_w.addr.eq(k),
                     ps_w.data.eq(Cat(ps.din, ps.din)),
@@ -120,4 +136,23 @@ class CoefStore(wiring.Component):
                     m.d.comb += word.eq(data)
         m.d.comb += ps.dout.eq(Mux(ps.rst | ~sel_ok, 0, Mux(sel_half, word[32:], word[:32])))
         return m
+
+    def _refusal(self, m, ps, part, in_range):
+        """``ps_block`` in the ``coef`` domain (returned), and the refused-write
+        event back in ``sync``: ``req`` (coef) holds until ``ack`` (sync)
+        has come back, so a one-clock refusal is seen whatever the clocks."""
+        block = Signal()
+        req, req_s, ack, ack_c = Signal(), Signal(), Signal(), Signal()
+        m.submodules.block_cdc = FFSynchronizer(self.ps_block, block, o_domain="coef")
+        m.submodules.req_cdc = FFSynchronizer(req, req_s, o_domain="sync")
+        m.submodules.ack_cdc = FFSynchronizer(ack, ack_c, o_domain="coef")
+        writable = Cat(*[part == pnum for _, pnum, w in PARTS if w]).any()
+        refused = ps.en & ps.we.any() & in_range & writable & block
+        with m.If(refused):
+            m.d.coef += req.eq(1)
+        with m.Elif(ack_c):
+            m.d.coef += req.eq(0)
+        m.d.sync += ack.eq(req_s)
+        m.d.comb += self.ps_refused.eq(req_s & ~ack)
+        return block
 

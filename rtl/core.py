@@ -23,6 +23,15 @@ Other commands: PATCH (copy the patch around the position from the big
 window into BRAM PATCH TO PS, on the frame after ``capture_patch``) and
 DERIVE (Hc from the A and B the PS wrote).
 
+Control plane (issue 12, ``docs/core.md``): a capture is asked for only
+when the front end knows the frame size and the position lies in that
+frame, so the clamps never see a size of 0; a position outside the frame
+(INIT_POS, or one left from an older frame size) is clamped into it while
+idle (``ev_pos_clamped``); a change of the frame size is reported
+(``ev_size_changed``); ``h_from_ps`` and ``start_at_init`` sent while busy
+wait until the core is idle; PS writes to A and B while busy are refused
+(``ev_ps_write_refused``, in :class:`CoefStore`).
+
 Hc is written only by the update and derive passes, which run after the
 tracking read of Hc and never concurrently with it (one sequencer): it
 cannot be torn, so it is not double-buffered.
@@ -112,6 +121,8 @@ class TrackerCore(wiring.Component):
             "ev_fft_overflow": Out(1), "ev_cmul_overflow": Out(1), "ev_coef_saturated": Out(1),
             "ev_div_by_zero": Out(1), "ev_pre_overflow": Out(1), "ev_overrun": Out(1),
             "ev_fft_framing": Out(1),
+            "ev_size_changed": Out(1), "ev_pos_clamped": Out(1), "ev_ps_write_refused": Out(1),
+            "ev_error": Out(1),
             # PS BRAM ports: the stores' own, passed through
             "bram_coef": self.coef.signature.members["bram"],
             "bram_patch": self.patch.signature.members["bram"],
@@ -155,10 +166,14 @@ class TrackerCore(wiring.Component):
         fw = Signal(FW_WIDTH)
         fh = Signal(FH_WIDTH)
         m.d.comb += [self.pos_x.eq(pos_x), self.pos_y.eq(pos_y)]
+        # the size of the last complete frame (the front end's) is the only
+        # one the core can know; a capture is asked for only when it is
+        # known (see `want`), so fw and fh are never 0 and no clamp wraps
         with m.If(self.big.valid & self.big.payload.first):
             m.d.sync += [cap_x.eq(pos_x), cap_y.eq(pos_y), fw.eq(self.frame_w), fh.eq(self.frame_h)]
-        with m.If(self.cmd_start_at_init):
-            m.d.sync += [pos_x.eq(self.init_x), pos_y.eq(self.init_y)]
+        idle = Signal()          # the sequencer waits and no frame is waiting for it
+        init_pending = Signal()  # start_at_init waits for the core to be idle
+        self._position_control(m, pos_x, pos_y, idle, init_pending)
 
         # -- stream routing -------------------------------------------------------
         in_sel = Signal()        # FFT input: 0 preprocessor, 1 correlation multiplier
@@ -192,6 +207,7 @@ class TrackerCore(wiring.Component):
 
         # -- sequencer ----------------------------------------------------------
         patch_pending = Signal()
+        h_pending = Signal()     # h_from_ps waits for the core to be idle
         captured = Signal()      # a complete big window waits for processing
         new_x = Signal(signed(COORD))
         new_y = Signal(signed(COORD))
@@ -201,8 +217,6 @@ class TrackerCore(wiring.Component):
 
         with m.If(self.cmd_capture_patch):
             m.d.sync += [patch_pending.eq(1), self.patch_ready.eq(0)]
-        with m.If(self.cmd_h_from_ps):
-            m.d.sync += self.h_ready.eq(0)
         with m.If(self.big_done):
             m.d.sync += captured.eq(1)
         with m.If(counting):
@@ -230,8 +244,9 @@ class TrackerCore(wiring.Component):
                     m.next = "T_READ2"
                 with m.Elif(captured):
                     m.d.sync += captured.eq(0)     # nothing to do with this frame
-                with m.Elif(self.cmd_h_from_ps):
+                with m.Elif(h_pending):
                     m.d.comb += up.start_derive.eq(1)
+                    m.d.sync += h_pending.eq(0)
                     m.next = "DERIVE"
             with m.State("T_READ2"):
                 # second pass of the same window; the preprocessor holds it
@@ -288,24 +303,24 @@ class TrackerCore(wiring.Component):
                              self.cycles.eq(cyc), counting.eq(0)]
                 m.d.comb += self.ev_frame_done.eq(1)
                 m.next = "IDLE"
+        # a command sent while busy is kept (set after the FSM: a new one
+        # wins over the start of the previous one in the same clock)
+        with m.If(self.cmd_h_from_ps):
+            m.d.sync += [h_pending.eq(1), self.h_ready.eq(0)]
+        # a capture needs a known frame size (the clamps) and a position in
+        # that frame (else the front end has no pixel to send)
+        want = Signal()
         m.d.comb += [
-            self.busy.eq(~seq.ongoing("IDLE") | captured),
-            self.capture.eq(~self.busy & (self.operate | patch_pending) & self.in_sync),
+            idle.eq(seq.ongoing("IDLE") & ~captured),
+            self.busy.eq(~idle | init_pending | h_pending),
+            want.eq((self.operate | patch_pending) & self.in_sync & (self.frame_w != 0)
+                    & (self.frame_h != 0) & (pos_x < self.frame_w) & (pos_y < self.frame_h)),
+            self.capture.eq(~self.busy & want),
         ]
-
-        # a frame went by without a capture although the tracker was running
-        # at its start: the core was still busy when that frame's window began
-        frame_captured = Signal()
-        frame_aborted = Signal()
-        op_at_sof = Signal()
-        with m.If(self.big_done):
-            m.d.sync += frame_captured.eq(1)
-        with m.If(self.big_abort):
-            m.d.sync += frame_aborted.eq(1)
-        with m.If(self.sof):
-            m.d.sync += [frame_captured.eq(0), frame_aborted.eq(0),
-                         op_at_sof.eq(self.operate & self.in_sync)]
-        m.d.comb += self.ev_overrun.eq(self.sof & op_at_sof & ~frame_captured & ~frame_aborted)
+        self._overrun(m, want)
+        m.d.comb += [self.ev_ps_write_refused.eq(cs.ps_refused), cs.ps_block.eq(self.busy),
+                     self.ev_error.eq(self.ev_size_changed | self.ev_pos_clamped
+                                      | self.ev_ps_write_refused)]
 
         m.d.comb += [
             self.ev_fft_overflow.eq(fft.overflow),
@@ -319,3 +334,42 @@ class TrackerCore(wiring.Component):
             fft.clear.eq(seq.ongoing("FINISH")),
         ]
         return m
+
+    def _position_control(self, m, pos_x, pos_y, idle, init_pending):
+        """start_at_init (kept until idle), the clamp of the position into
+        the frame while idle, and the frame size change event."""
+        fw, fh = self.frame_w, self.frame_h
+        known = (fw != 0) & (fh != 0)
+        with m.If(idle & ~init_pending & known & ((pos_x >= fw) | (pos_y >= fh))):
+            # INIT_POS outside the frame, or a position from a larger frame
+            m.d.sync += [pos_x.eq(Mux(pos_x >= fw, fw - 1, pos_x)),
+                         pos_y.eq(Mux(pos_y >= fh, fh - 1, pos_y))]
+            m.d.comb += self.ev_pos_clamped.eq(1)
+        with m.If(idle & init_pending):
+            m.d.sync += [pos_x.eq(self.init_x), pos_y.eq(self.init_y), init_pending.eq(0)]
+        with m.If(self.cmd_start_at_init):
+            m.d.sync += init_pending.eq(1)
+        last_w = Signal.like(fw)
+        last_h = Signal.like(fh)
+        with m.If(known):
+            m.d.sync += [last_w.eq(fw), last_h.eq(fh)]
+        m.d.comb += self.ev_size_changed.eq(known & (last_w != 0)
+                                            & ((fw != last_w) | (fh != last_h)))
+
+    def _overrun(self, m, want):
+        """``ev_overrun`` at a start of frame: the frame before went by
+        without a capture (nor an abort) although the core wanted one and
+        was busy at some time it could have been taken. A frame of unknown
+        size, or one the core did not want, is never an overrun."""
+        frame_captured = Signal()
+        frame_aborted = Signal()
+        blocked = Signal()
+        with m.If(self.big_done):
+            m.d.sync += frame_captured.eq(1)
+        with m.If(self.big_abort):
+            m.d.sync += frame_aborted.eq(1)
+        with m.If(want & self.busy):
+            m.d.sync += blocked.eq(1)
+        with m.If(self.sof):
+            m.d.sync += [frame_captured.eq(0), frame_aborted.eq(0), blocked.eq(0)]
+        m.d.comb += self.ev_overrun.eq(self.sof & blocked & ~frame_captured & ~frame_aborted)

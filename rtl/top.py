@@ -15,7 +15,9 @@ interface:
   in ``IRQ_ENABLE`` (write 1 to ``IRQ_STATUS`` to clear).
 
 After reset, with ``CONTROL.box_en`` clear, the output video is a bit-exact
-copy of the input.
+copy of the input. ``COMMAND.soft_reset`` resets the tracking state only
+(the core and the front end's capture) and never touches the video
+(``docs/stream.md``, "Reset").
 """
 
 from amaranth import Cat, ClockDomain, Module, Signal
@@ -87,11 +89,17 @@ class MosseTracker(wiring.Component):
                      coef.clk.eq(self.bram_coef_clk), patch.clk.eq(self.bram_patch_clk)]
 
         regs, fe, core = self.regs, self.frontend, self.core
+        # COMMAND.soft_reset resets the tracking state only: the whole core,
+        # and the front end's capture through its own input. The video path
+        # must not be reset (it would lose the beats in flight and drop
+        # m_axis_video_tvalid without a handshake), so the front end is not
+        # wrapped in a ResetInserter.
         soft = Signal()
-        m.d.comb += soft.eq(regs.command_soft_reset)
+        m.d.comb += [soft.eq(regs.command_soft_reset), fe.soft_reset.eq(soft)]
         m.submodules.regs = regs
-        m.submodules.frontend = ResetInserter({"sync": soft})(fe)
+        m.submodules.frontend = fe
         m.submodules.core = ResetInserter({"sync": soft})(core)
+        self._box_gate(m, soft)
 
         # -- the edge: video, AXI4-Lite, BRAM ports ---------------------------------
         for prefix, (sub, iface) in _EDGE.items():
@@ -102,6 +110,20 @@ class MosseTracker(wiring.Component):
         self._frontend_links(m)
         self._register_links(m)
         return m
+
+    def _box_gate(self, m, soft):
+        """``_box_ok``: the core's position is one the PS has loaded. A soft
+        reset puts the core back to its reset position, which is no target:
+        the box stays off from then on (frames already started keep theirs,
+        it is latched at their start of frame) until ``start_at_init`` loads
+        a position. After the hard reset the box follows ``CONTROL.box_en``
+        as before."""
+        self._box_ok = ok = Signal(init=1)
+        with m.If(self.regs.command_start_at_init):
+            m.d.sync += ok.eq(1)
+        # the core ignores a start_at_init in its reset clock: so does the box
+        with m.If(soft):
+            m.d.sync += ok.eq(0)
 
     def _frontend_links(self, m):
         """The front end's big-window stream and status to the core, its
@@ -115,7 +137,7 @@ class MosseTracker(wiring.Component):
             fe.capture.eq(core.capture), fe.pos_x.eq(core.pos_x), fe.pos_y.eq(core.pos_y),
             fe.grey_wr.eq(regs.grey_weights_r), fe.grey_wg.eq(regs.grey_weights_g),
             fe.grey_wb.eq(regs.grey_weights_b),
-            fe.box_en.eq(regs.control_box_en),
+            fe.box_en.eq(regs.control_box_en & self._box_ok),
             fe.box_x.eq(core.pos_x), fe.box_y.eq(core.pos_y),
             fe.box_w.eq(regs.box_size_w), fe.box_h.eq(regs.box_size_h),
             fe.box_thick.eq(regs.box_size_thickness),
@@ -153,6 +175,10 @@ class MosseTracker(wiring.Component):
             regs.flags_pre_overflow_set.eq(core.ev_pre_overflow),
             regs.flags_overrun_set.eq(core.ev_overrun),
             regs.flags_fft_framing_set.eq(core.ev_fft_framing),
+            regs.flags_size_changed_set.eq(core.ev_size_changed),
+            regs.flags_pos_clamped_set.eq(core.ev_pos_clamped),
+            regs.flags_ps_write_refused_set.eq(core.ev_ps_write_refused),
+            regs.irq_status_error_set.eq(core.ev_error),
         ]
         # the framing error counters read in their register fields; one that
         # moves (other than being cleared to 0) sets FLAGS.framing
@@ -166,7 +192,7 @@ class MosseTracker(wiring.Component):
         m.d.comb += regs.flags_framing_set.eq(Cat(*moved).any())
 
         irq_set = Cat(regs.irq_status_frame_done, regs.irq_status_patch_done,
-                      regs.irq_status_h_done)
+                      regs.irq_status_h_done, regs.irq_status_error)
         irq_en = Cat(regs.irq_enable_frame_done, regs.irq_enable_patch_done,
-                     regs.irq_enable_h_done)
+                     regs.irq_enable_h_done, regs.irq_enable_error)
         m.d.comb += self.irq.eq((irq_set & irq_en).any())

@@ -40,7 +40,9 @@ class WindowReader(wiring.Component):
     params : FixedParams
 
     ``start`` samples ``cx, cy, bx, by, fw, fh`` and ``patch`` (read the
-    ``patch_w x patch_h`` patch instead of the window).
+    ``patch_w x patch_h`` patch instead of the window). ``fw`` and ``fh``
+    must be non-zero (the clamp ``fw - 1`` would wrap): the core captures,
+    and so starts the reader, only for frames of known size.
     """
 
     def __init__(self, params=None):

@@ -17,6 +17,14 @@ Per frame, with ``(cx, cy)`` the position the front end took for the frame
 The FFTs, the correlation product, the update and the division run either in
 the numpy models or in their compiled copy, ``sim.kernel`` (bit-exact with
 them, and several times faster); ``FixedTracker.model_path`` says which.
+
+The control plane follows the PL's (``docs/core.md``, "Control plane"): the
+clamps of a frame use the size of the last complete frame, the only one the
+PL knows (so the first frame at a new size is clamped to the old one; its
+result is not bit-exact, since the PL then reads stale big-window pixels,
+and ``flags.size_changed`` says so); a position outside the frame is clamped
+into it (``flags.pos_clamped``), as :meth:`FixedTracker.start_at` does with
+INIT_POS.
 """
 
 from dataclasses import dataclass, field
@@ -47,6 +55,8 @@ class Flags:
     coef_saturated: bool = False
     div_by_zero: bool = False
     pre_overflow: bool = False
+    size_changed: bool = False
+    pos_clamped: bool = False
 
     def as_dict(self):
         return dict(self.__dict__)
@@ -223,6 +233,32 @@ class FixedTracker:
         self.load_coefficients(ar, ai, bq)
         return self
 
+    # -- control plane ---------------------------------------------------------
+
+    def start_at(self, x, y):
+        """COMMAND.start_at_init with INIT_POS ``(x, y)``: the position,
+        clamped to the last complete frame when its size is known (the PL
+        clamps it then, and sets FLAGS.pos_clamped if it moved)."""
+        self.pos = (int(x), int(y))
+        if self.frame_size is not None:
+            self._into_frame(*self.frame_size)
+        return self.pos
+
+    def _into_frame(self, fw, fh):
+        """Clamp the position into a ``fw x fh`` frame (FLAGS.pos_clamped if it moves)."""
+        pos = clamp_position(*self.pos, fw, fh)
+        if pos != self.pos:
+            self.flags.pos_clamped = True
+            self.pos = pos
+
+    def _frame_complete(self, fw, fh):
+        """The frame's size is known at its end: a change is flagged and the
+        position brought into the new frame."""
+        if self.frame_size is not None and self.frame_size != (fw, fh):
+            self.flags.size_changed = True
+        self.frame_size = (fw, fh)
+        self._into_frame(fw, fh)
+
     # -- one frame -------------------------------------------------------------
 
     def _window(self, frame, cx, cy):
@@ -253,13 +289,15 @@ class FixedTracker:
         check_frame(frame)
         p = self.params
         fh, fw = frame.shape[:2]
+        # the PL clamps to the last complete frame's size (this one's is not known yet)
+        kw, kh = self.frame_size or (fw, fh)
         cx, cy = self.pos
         r = self.response(frame, cx, cy)
         py, px, peak = peak_model(r)
         psr, _ = psr_model(r, py, px, p)
         dx, dy = displacement(px, py, p)
         if self.track:
-            cx, cy = clamp_position(cx + dx, cy + dy, fw, fh)
+            cx, cy = clamp_position(cx + dx, cy + dy, kw, kh)
         updated = False
         if self.do_update and psr >= self.psr_threshold_q:
             fr, fi = self._spectrum(frame, cx, cy)
@@ -267,7 +305,7 @@ class FixedTracker:
             self._divide()
             updated = True
         self.pos = (cx, cy)
-        self.frame_size = (fw, fh)
+        self._frame_complete(fw, fh)
         self.last = StepResult(cx, cy, dx, dy, peak, psr, updated, r, psr_frac=self.params.psr_frac)
         return self.last
 

@@ -14,6 +14,13 @@ Tasks: :func:`check_config`, :func:`configure`, :func:`capture_patch`,
 :func:`read_result`, :func:`recover`; BRAM access :func:`read_patch`,
 :func:`write_coefficients`, :func:`read_coefficients`.
 
+The PS writes A and B only while the core is idle (:func:`wait_idle`): the
+PL refuses writes while STATUS.busy and sets FLAGS.ps_write_refused, which
+:func:`load_h` turns into a :class:`DriverError`. An interrupt for the
+``error`` cause (FLAGS.size_changed, pos_clamped, ps_write_refused) is
+reported by :func:`expect_irq`; :func:`recover` then clears it and
+:data:`RECOVERY` says what to do next (``docs/recovery.md``).
+
 Examples
 --------
 >>> runner = ModelRunner(buses, ctrl=bus)                       # doctest: +SKIP
@@ -32,7 +39,7 @@ from .ops import (IRQ_CAUSES, BramRead, BramWrite, DriverError, FrameResult, Reg
 __all__ = ["modify_reg", "expect_irq", "check_config", "configure", "read_patch",
            "write_coefficients", "read_coefficients", "compute_ab", "capture_patch", "load_h",
            "initialise", "start_tracking", "read_result", "recover", "psr_threshold_q",
-           "PsDriver", "COEF_PARTS"]
+           "wait_idle", "recovery_action", "PsDriver", "COEF_PARTS", "RECOVERY", "ERROR_FLAGS"]
 
 #: Every part of the coefficient BRAM (A, B written by the PS; Hc by the PL).
 COEF_PARTS = (layout.PART_A_RE, layout.PART_A_IM, layout.PART_B, layout.PART_H_RE,
@@ -44,6 +51,34 @@ def _params(params):
     if not isinstance(params, FixedParams):
         raise TypeError(f"params must be FixedParams, got {type(params).__name__}")
     return params
+
+
+#: The FLAGS that raise the ``error`` interrupt cause.
+ERROR_FLAGS = ("size_changed", "pos_clamped", "ps_write_refused")
+
+#: What the PS does after :func:`recover` for each flag (``docs/recovery.md``):
+#: ``"continue"`` (tracking goes on, the flag is informational), ``"reload"``
+#: (write A and B again while idle, :func:`load_h`), ``"reinitialise"``
+#: (:func:`initialise` at the current frame size, INIT_POS in that frame).
+RECOVERY = {
+    "fft_overflow": "continue", "cmul_overflow": "continue", "coef_saturated": "continue",
+    "div_by_zero": "continue", "pre_overflow": "continue",
+    "overrun": "continue",               # a frame skipped; the position is the last one
+    "framing": "reinitialise", "fft_framing": "reinitialise",
+    "size_changed": "reinitialise",      # the new size's first result was not valid
+    "pos_clamped": "reinitialise",       # the target is not where the PS put it
+    "ps_write_refused": "reload",        # A/B are not what the PS wrote
+}
+_SEVERITY = ("continue", "reload", "reinitialise")
+
+
+def recovery_action(flags):
+    """The strongest :data:`RECOVERY` action the set ``flags`` (FLAGS fields) call for."""
+    unknown = set(flags) - set(RECOVERY)
+    if unknown:
+        raise ValueError(f"flags {sorted(unknown)} have no recovery action")
+    acts = [RECOVERY[f] for f, v in flags.items() if v]
+    return max(acts, key=_SEVERITY.index, default="continue")
 
 
 # -- building blocks ----------------------------------------------------------------
@@ -65,11 +100,26 @@ def expect_irq(cause, frames=3, clear=True):
     """
     yield WaitIrq(cause, frames)
     status = yield RegRead("IRQ_STATUS")
+    if status["error"] and cause != "error":
+        flags = yield RegRead("FLAGS")
+        raised = [f for f in ERROR_FLAGS if flags[f]]
+        raise DriverError(f"PL error {raised} while waiting for {cause}: run recover()")
     if not status[cause]:
         raise DriverError(f"interrupt without {cause}: IRQ_STATUS {status}")
     if clear:
         yield RegWrite("IRQ_STATUS", {cause: 1})
     return status
+
+
+def wait_idle(polls=100000):
+    """Poll STATUS until the core is idle (its BRAM writes are accepted only
+    then); raises :class:`DriverError` after ``polls`` reads."""
+    for _ in range(polls):
+        status = yield RegRead("STATUS")
+        if not status["busy"]:
+            return status
+    raise DriverError(f"the core is still busy after {polls} STATUS reads: "
+                      f"clear CONTROL.operate first")
 
 
 def _read_words(port, unpack):
@@ -164,9 +214,17 @@ def capture_patch(params=None):
 
 
 def load_h(a_re, a_im, b, params=None):
-    """Write A and B and let the PL derive Hc (``h_from_ps``)."""
+    """Write A and B while the core is idle and let the PL derive Hc (``h_from_ps``).
+
+    Raises :class:`DriverError` if the PL refused a write (FLAGS.ps_write_refused).
+    """
     params = _params(params)
+    yield from wait_idle()
     yield from write_coefficients(a_re, a_im, b, params)
+    flags = yield RegRead("FLAGS")
+    if flags["ps_write_refused"]:
+        yield RegWrite("FLAGS", dict(ps_write_refused=1))
+        raise DriverError("the PL refused A/B writes (core busy): call load_h again when idle")
     yield RegWrite("COMMAND", dict(h_from_ps=1))
     yield from expect_irq("h_done")
 
@@ -213,8 +271,10 @@ def read_result(frames=3):
 
 def recover():
     """After an error: stop tracking, soft-reset the core, clear every sticky
-    flag and pending interrupt. Returns the FLAGS fields found (the PS then
-    initialises again)."""
+    flag and pending interrupt (``error`` too). Returns the FLAGS fields found;
+    :func:`recovery_action` of them says what the PS does next (for
+    ``size_changed``, initialise again at the new FRAME_SIZE once the front
+    end knows it)."""
     flags = yield RegRead("FLAGS")
     yield from modify_reg("CONTROL", operate=0, track=0, update=0)
     yield RegWrite("COMMAND", dict(soft_reset=1))

@@ -82,7 +82,9 @@ class CoefBramModel:
     """Behaviour of the PL's coefficient BRAM port over half-plane arrays.
 
     ``a_re``, ``a_im``, ``b`` are writable, ``h_re``, ``h_im`` read-only;
-    everything else reads as zero and ignores writes.
+    everything else reads as zero and ignores writes. While ``busy`` (the
+    core's STATUS.busy) a write to A or B is ignored and sets ``refused``
+    (FLAGS.ps_write_refused), as the PL does.
     """
 
     def __init__(self, params):
@@ -93,6 +95,8 @@ class CoefBramModel:
                        layout.PART_H_RE, layout.PART_H_IM)}
         for arr in self.parts.values():
             arr[...] = 0
+        self.busy = False
+        self.refused = False
 
     def _decode(self, index):
         k, rest = divmod(index, layout.ENTRY_BYTES // 4)
@@ -113,6 +117,9 @@ class CoefBramModel:
     def write_word(self, index, value, strb):
         d = self._decode(index)
         if d is None or d[0] not in layout.WRITABLE_PARTS:
+            return
+        if self.busy:
+            self.refused = True
             return
         part, v, u, half = d
         old = int(self.parts[part][v, u]) & ((1 << 64) - 1)

@@ -113,6 +113,9 @@ IRQ_STATUS_PATCH_DONE_MASK = IRQ_STATUS_PATCH_DONE
 IRQ_STATUS_H_DONE = 1 << 2
 IRQ_STATUS_H_DONE_SHIFT = 2
 IRQ_STATUS_H_DONE_MASK = IRQ_STATUS_H_DONE
+IRQ_STATUS_ERROR = 1 << 3
+IRQ_STATUS_ERROR_SHIFT = 3
+IRQ_STATUS_ERROR_MASK = IRQ_STATUS_ERROR
 
 IRQ_ENABLE_FRAME_DONE = 1 << 0
 IRQ_ENABLE_FRAME_DONE_SHIFT = 0
@@ -123,6 +126,9 @@ IRQ_ENABLE_PATCH_DONE_MASK = IRQ_ENABLE_PATCH_DONE
 IRQ_ENABLE_H_DONE = 1 << 2
 IRQ_ENABLE_H_DONE_SHIFT = 2
 IRQ_ENABLE_H_DONE_MASK = IRQ_ENABLE_H_DONE
+IRQ_ENABLE_ERROR = 1 << 3
+IRQ_ENABLE_ERROR_SHIFT = 3
+IRQ_ENABLE_ERROR_MASK = IRQ_ENABLE_ERROR
 
 # -- INIT_POS (rw) and POSITION (ro): x in [12:0], y in [27:16] ---------------------------
 INIT_POS_X_SHIFT = 0
@@ -172,6 +178,15 @@ FLAGS_FRAMING_MASK = FLAGS_FRAMING
 FLAGS_FFT_FRAMING = 1 << 7
 FLAGS_FFT_FRAMING_SHIFT = 7
 FLAGS_FFT_FRAMING_MASK = FLAGS_FFT_FRAMING
+FLAGS_SIZE_CHANGED = 1 << 8
+FLAGS_SIZE_CHANGED_SHIFT = 8
+FLAGS_SIZE_CHANGED_MASK = FLAGS_SIZE_CHANGED
+FLAGS_POS_CLAMPED = 1 << 9
+FLAGS_POS_CLAMPED_SHIFT = 9
+FLAGS_POS_CLAMPED_MASK = FLAGS_POS_CLAMPED
+FLAGS_PS_WRITE_REFUSED = 1 << 10
+FLAGS_PS_WRITE_REFUSED_SHIFT = 10
+FLAGS_PS_WRITE_REFUSED_MASK = FLAGS_PS_WRITE_REFUSED
 
 # -- FRAME_SIZE (ro) -----------------------------------------------------------------
 FRAME_SIZE_WIDTH_SHIFT = 0
@@ -227,8 +242,8 @@ FIELDS = {
     "CONTROL": ("operate", "track", "update", "box_en"),
     "COMMAND": ("capture_patch", "h_from_ps", "soft_reset", "start_at_init"),
     "STATUS": ("busy", "patch_ready", "h_ready", "in_sync", "updated"),
-    "IRQ_STATUS": ("frame_done", "patch_done", "h_done"),
-    "IRQ_ENABLE": ("frame_done", "patch_done", "h_done"),
+    "IRQ_STATUS": ("frame_done", "patch_done", "h_done", "error"),
+    "IRQ_ENABLE": ("frame_done", "patch_done", "h_done", "error"),
     "INIT_POS": ("x", "y"),
     "POSITION": ("x", "y"),
     "FRAME_COUNT": ("count",),
@@ -237,7 +252,8 @@ FIELDS = {
     "PSR_THRESHOLD": ("value",),
     "CYCLES": ("count",),
     "FLAGS": ("fft_overflow", "cmul_overflow", "coef_saturated", "div_by_zero",
-              "pre_overflow", "overrun", "framing", "fft_framing"),
+              "pre_overflow", "overrun", "framing", "fft_framing", "size_changed",
+              "pos_clamped", "ps_write_refused"),
     "FRAME_SIZE": ("width", "height"),
     "ERR_TLAST": ("early", "late"),
     "ERR_SOF": ("missing", "mid_frame"),

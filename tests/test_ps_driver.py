@@ -30,10 +30,17 @@ class ModelPl:
         self.pmem, self.cmem, self.brams = model_buses(P)
         self.tracker = FixedTracker(P, init_config=CFG)
         self.capture = None
+        self.busy = False
         self.log = []
 
     # the register bus
     def read32(self, addr):
+        # the coefficient BRAM's refusals and busy show in FLAGS and STATUS
+        if self.cmem.refused:
+            self.regs.set_bits("FLAGS", regs.FLAGS_PS_WRITE_REFUSED)
+            self.regs.set_bits("IRQ_STATUS", regs.IRQ_STATUS_ERROR)
+            self.cmem.refused = False
+        self.regs.inputs["STATUS", "busy"] = int(self.busy)
         resp, word = self.regs.read(addr)
         assert resp == 0, f"SLVERR reading {addr:#x}"
         return word
@@ -48,7 +55,7 @@ class ModelPl:
     def _command(self, cmd):
         pos = regs.unpack("INIT_POS", self.regs.state["INIT_POS"])
         if cmd["start_at_init"]:
-            self.tracker.pos = (pos["x"], pos["y"])
+            self.tracker.start_at(pos["x"], pos["y"])
         if cmd["capture_patch"]:
             self.capture = (pos["x"], pos["y"])     # from the next frame
         if cmd["h_from_ps"]:
@@ -181,3 +188,55 @@ def test_ops_are_validated():
 
 def iter_of(*ops):
     yield from ops
+
+
+ZERO = [np.zeros((P.win_h, P.half_w), dtype=object)] * 3
+
+
+def test_load_h_waits_for_idle_and_reports_refused_writes():
+    """Defect 5, the driver's side: it writes A and B only while STATUS.busy
+    is 0, and a refused write (a race) is an error, not a silent loss."""
+    pl = ModelPl()
+    run = ModelRunner(pl.brams, ctrl=pl).run
+    pl.busy = True
+    with pytest.raises(DriverError, match="still busy"):
+        run(driver.wait_idle(polls=10))
+    assert not any(addr == regs.COMMAND for addr, _ in pl.log), "wrote while busy"
+    pl.busy = False
+    pl.cmem.busy = True        # the PL turned busy after the driver's check
+    with pytest.raises(DriverError, match="refused"):
+        run(driver.load_h(*ZERO, P))
+    assert pl.regs.state["FLAGS"] == 0, "the flag is cleared once reported"
+    assert not any(addr == regs.COMMAND for addr, _ in pl.log), "h_from_ps after a refusal"
+
+
+def test_error_interrupt_is_reported_and_recovered():
+    """An ``error`` interrupt (here pos_clamped) while waiting for another
+    cause raises; recover clears the new flags and the error cause, and
+    recovery_action says what to do for each flag."""
+    pl = ModelPl()
+    pl.regs.state["IRQ_ENABLE"] = regs.pack("IRQ_ENABLE", {c: 1 for c in regs.FIELDS["IRQ_ENABLE"]})
+    pl.regs.set_bits("FLAGS", regs.FLAGS_POS_CLAMPED | regs.FLAGS_SIZE_CHANGED)
+    pl.regs.set_bits("IRQ_STATUS", regs.IRQ_STATUS_ERROR)
+    run = ModelRunner({}, ctrl=pl).run
+    with pytest.raises(DriverError, match="PL error .'size_changed', 'pos_clamped'. .*recover"):
+        run(driver.expect_irq("patch_done"))
+    flags = run(driver.recover())
+    assert flags["pos_clamped"] and flags["size_changed"] and not flags["ps_write_refused"]
+    assert pl.regs.state["FLAGS"] == 0 and pl.regs.state["IRQ_STATUS"] == 0
+    assert driver.recovery_action(flags) == "reinitialise"
+    assert driver.recovery_action(dict(flags, size_changed=0, pos_clamped=0)) == "continue"
+    assert driver.recovery_action({"ps_write_refused": 1, "overrun": 1}) == "reload"
+    assert set(driver.RECOVERY) == set(regs.FIELDS["FLAGS"])
+
+
+def test_model_clamps_init_pos_and_flags_a_size_change(scene):
+    """The bit-exact model's control plane: INIT_POS outside the frame is
+    clamped (pos_clamped); a new frame size is flagged and the position
+    brought into the new frame."""
+    t = FixedTracker(P, init_config=CFG, update=False).init(scene.frame(0), scene.box(0))
+    assert t.start_at(1000, 48) == (319, 48) and t.flags.pos_clamped
+    small = scene.frame(1)[:120, :200]
+    t.step(small)
+    assert t.flags.size_changed and t.frame_size == (200, 120)
+    assert t.pos[0] < 200 and t.pos[1] < 120

@@ -143,13 +143,19 @@ def _map(psr_q, peak_q, grey):
             F("box_en", 3, 1, 0, "draw the bounding box on the output video"),
         ), "The paper's operate / track / update flags."),
         Register("COMMAND", 0x00C, "wo", (
-            F("capture_patch", 0, 1, 0, "capture the patch around INIT_POS from the next frame"),
+            F("capture_patch", 0, 1, 0, "capture the patch around INIT_POS from the next frame "
+                                        "of known size"),
             F("h_from_ps", 1, 1, 0, "derive Hc from the A and B the PS wrote"),
-            F("soft_reset", 2, 1, 0, "reset the tracker core and the front end's sync state"),
-            F("start_at_init", 3, 1, 0, "load INIT_POS as the current position"),
-        ), "Self-clearing command strobes."),
+            F("soft_reset", 2, 1, 0, "reset the tracking state (the core and the front end's "
+                                     "capture); the video and its framing carry on, no beat "
+                                     "is dropped"),
+            F("start_at_init", 3, 1, 0, "load INIT_POS as the current position (clamped to "
+                                        "the frame)"),
+        ), "Self-clearing command strobes. A command sent while the core is busy waits "
+           "(STATUS.busy) until the core is idle; none is dropped."),
         Register("STATUS", 0x010, "ro", (
-            F("busy", 0, 1, 0, "the core is processing"),
+            F("busy", 0, 1, 0, "the core is processing, or a command waits for it; "
+                               "PS writes to A and B are refused"),
             F("patch_ready", 1, 1, 0, "a patch has been captured since the last capture command"),
             F("h_ready", 2, 1, 0, "Hc has been derived since the last h_from_ps command"),
             F("in_sync", 3, 1, 0, "the video front end is locked to the stream"),
@@ -159,9 +165,12 @@ def _map(psr_q, peak_q, grey):
             F("frame_done", 0, 1, 0, "a frame's result is ready"),
             F("patch_done", 1, 1, 0, "the patch capture finished"),
             F("h_done", 2, 1, 0, "Hc derivation finished"),
+            F("error", 3, 1, 0, "a control-plane flag was set: FLAGS.size_changed, "
+                                "pos_clamped or ps_write_refused (docs/recovery.md)"),
         ), "Interrupt causes; irq is high while any enabled cause is set (level)."),
         Register("IRQ_ENABLE", 0x018, "rw", (
             F("frame_done", 0, 1, 0, ""), F("patch_done", 1, 1, 0, ""), F("h_done", 2, 1, 0, ""),
+            F("error", 3, 1, 0, ""),
         ), "Interrupt enables."),
         Register("INIT_POS", 0x020, "rw", (
             F("x", 0, X_WIDTH, 0, "initial window centre, x"),
@@ -190,9 +199,18 @@ def _map(psr_q, peak_q, grey):
             F("div_by_zero", 3, 1, 0, "B + reg <= 0 in the division (Hc set to 0)"),
             F("pre_overflow", 4, 1, 0, "a preprocessed sample saturated"),
             F("overrun", 5, 1, 0,
-              "a frame's window arrived while the core was busy (frame skipped)"),
+              "a frame's window arrived while the core was busy (frame skipped); frames "
+              "of unknown size (before the first complete frame) are never overruns"),
             F("framing", 6, 1, 0, "the video stream had a framing error (see ERR_*)"),
             F("fft_framing", 7, 1, 0, "internal FFT framing error (never expected)"),
+            F("size_changed", 8, 1, 0,
+              "the frame size changed: the frame captured at the new size was clamped to the "
+              "old one (result not valid); re-initialise (IRQ error)"),
+            F("pos_clamped", 9, 1, 0,
+              "the position (INIT_POS, or one left from an older frame size) lay outside the "
+              "frame and was clamped into it (IRQ error)"),
+            F("ps_write_refused", 10, 1, 0,
+              "the PS wrote A or B while STATUS.busy: the write was ignored (IRQ error)"),
         ), "Sticky error and overflow flags."),
         Register("FRAME_SIZE", 0x040, "ro", (
             F("width", 0, X_WIDTH, 0, "pixels"), F("height", 16, Y_WIDTH, 0, "lines"),

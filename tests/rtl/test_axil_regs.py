@@ -293,7 +293,10 @@ def test_strobes_rw(strb):
 
 @pytest.mark.parametrize("strb", [0b0000, 0b0001, 0b0010, 0b1110, 0b1111])
 def test_strobes_w1c(strb):
-    r = by_name("FLAGS")   # 8 flags in byte 0
+    """Write-one-to-clear under byte strobes: a flag clears only when its byte's
+    strobe is set and its bit of the written word is one."""
+    r = by_name("FLAGS")
+    data = 0x5A5A_5A5A
 
     async def bench(dut, bus, ctx):
         for f in r.fields:
@@ -304,16 +307,20 @@ def test_strobes_w1c(strb):
         before = (await bus.read(r.offset))[1]
         bus.watch = tuple(f"flags_{f.name}_clr" for f in r.fields)
         start = len(bus.trace)
-        assert await bus.write(r.offset, 0x5A5A_5A5A, strb) == RESP_OKAY
+        assert await bus.write(r.offset, data, strb) == RESP_OKAY
         await bus.idle(2)
         return before, (await bus.read(r.offset))[1], bus.trace[start:]
 
+    def cleared(f):
+        return bool(strb >> (f.lsb // 8) & 1 and data >> f.lsb & 1)
+
     before, after, trace = simulate(bench)
-    assert before == 0xFF
-    assert after == (0xFF & ~0x5A if strb & 1 else 0xFF)
+    every = sum(1 << f.lsb for f in r.fields)
+    assert before == every
+    assert after == every & ~sum(1 << f.lsb for f in r.fields if cleared(f))
     for f in r.fields:
         highs = sum(c[f"flags_{f.name}_clr"] for c in trace)
-        assert highs == (0x5A >> f.lsb & 1 if strb & 1 else 0), f.name
+        assert highs == int(cleared(f)), f.name
 
 
 @pytest.mark.parametrize("strb", [0b0000, 0b0001, 0b1110, 0b1111])
