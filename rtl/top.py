@@ -28,7 +28,7 @@ from amaranth.lib.wiring import In, Out
 from .axil_regs import AxiLiteRegs, config_constants
 from .core import TrackerCore
 from .interfaces import BramPortSignature, connect_flat, flat_members
-from .spec.params import FixedParams
+from .spec.params import BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH, FixedParams
 from .spec.regmap import FRAMING_ERRORS, registers
 from .stream.frontend import VideoFrontEnd
 
@@ -60,7 +60,7 @@ class MosseTracker(wiring.Component):
     with the same parameters does.
     """
 
-    def __init__(self, params=None, *, max_width=4096, max_height=2160):
+    def __init__(self, params=None, *, max_width=BUILD_MAX_WIDTH, max_height=BUILD_MAX_HEIGHT):
         self.params = p = params or FixedParams()
         if not isinstance(p, FixedParams):
             raise TypeError(f"params must be FixedParams, got {type(p).__name__}")

@@ -176,6 +176,12 @@ def main(argv=None):
     except (TypeError, ValueError) as e:
         _fail(str(e))
     frames = min(a.frames or (30 if a.backend == "model" else 9), len(scene))
+    if a.backend != "model":
+        from .cosim.rtl_run import check_frame_size
+        try:
+            check_frame_size(scene.config.width, scene.config.height)
+        except ValueError as e:
+            _fail(str(e))
     out = _writable_dir(a.out)
     t0 = time.perf_counter()
     if a.backend == "model":

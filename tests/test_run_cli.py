@@ -13,6 +13,8 @@ BAD = [
     (["--width", "64", "--height", "64"], "too big for the 64x64 frame"),
     (["--frames", "1"], "need at least 2"),
     (["--out", "/dev/null/x"], "--out /dev/null/x: cannot write there"),
+    (["--backend", "verilator", "--width", "4200"], "larger than the 4096x2160 the RTL is "
+                                                     "elaborated for"),
 ]
 
 
@@ -25,3 +27,12 @@ def test_bad_input_is_one_line(capsys, args, expected):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
     assert err[0].startswith("python -m sim.run: error: ") and expected in err[0], err[0]
+
+
+def test_rtl_tracker_refuses_a_frame_larger_than_the_build():
+    import numpy as np
+    from sim.cosim.rtl_run import RtlTracker
+    with RtlTracker() as t, pytest.raises(ValueError, match=r"frame 4200x2160 is larger than "
+                                                            r"the 4096x2160"):
+        t.init(np.zeros((2160, 4200, 3), np.uint8), (100, 100, 40, 40))
+    assert t.proc is None       # nothing was started

@@ -28,6 +28,10 @@ MIN_WINDOW, MAX_WINDOW = 8, 1024
 #: the elaborated maximum.
 MAX_FRAME_WIDTH = 8188
 MAX_FRAME_HEIGHT = 4095
+#: The largest frame the ZCU104 build (``MosseTracker``'s default) is
+#: elaborated for; a larger frame is a framing error there.
+BUILD_MAX_WIDTH = 4096
+BUILD_MAX_HEIGHT = 2160
 #: Unsigned width of a column (and of a frame width), of a row (and height).
 X_WIDTH = MAX_FRAME_WIDTH.bit_length()
 Y_WIDTH = MAX_FRAME_HEIGHT.bit_length()

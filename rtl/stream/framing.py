@@ -23,7 +23,8 @@ from amaranth import Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from ..spec.params import X_WIDTH, Y_WIDTH, check_frame_limits
+from ..spec.params import (BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH, X_WIDTH, Y_WIDTH,
+                           check_frame_limits)
 from ..spec.regmap import FRAMING_ERRORS
 
 __all__ = ["FrameTracker"]
@@ -75,7 +76,7 @@ class FrameTracker(wiring.Component):
         :mod:`rtl.spec.params`).
     """
 
-    def __init__(self, max_width=4096, max_height=2160):
+    def __init__(self, max_width=BUILD_MAX_WIDTH, max_height=BUILD_MAX_HEIGHT):
         check_frame_limits(max_width, max_height)
         self._max_wb = max_width // 4
         self._max_h = max_height

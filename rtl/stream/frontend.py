@@ -40,7 +40,8 @@ from amaranth.lib import data, fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from ..interfaces import VideoStreamSignature
-from ..spec.params import (BOX_SIZE_WIDTH, X_WIDTH, Y_WIDTH, check_frame_limits, check_window)
+from ..spec.params import (BOX_SIZE_WIDTH, BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH, X_WIDTH,
+                           Y_WIDTH, check_frame_limits, check_window)
 from ..spec.regmap import ERROR_COUNTER_WIDTH, FRAMING_ERRORS
 from .box import BoxOverlay
 from .framing import FrameTracker
@@ -107,7 +108,7 @@ class VideoFrontEnd(wiring.Component):
         cleared by ``clear_errors``.
     """
 
-    def __init__(self, max_width=4096, max_height=2160, win_w=64, win_h=64):
+    def __init__(self, max_width=BUILD_MAX_WIDTH, max_height=BUILD_MAX_HEIGHT, win_w=64, win_h=64):
         check_frame_limits(max_width, max_height, PPC)
         for name, v in (("win_w", win_w), ("win_h", win_h)):
             if not isinstance(v, int) or isinstance(v, bool):

@@ -17,7 +17,7 @@ what the front end computes, only when.
 
 import numpy as np
 
-from ..spec.params import FixedParams
+from ..spec.params import BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH, FixedParams
 from ..spec.regmap import ERROR_COUNTER_WIDTH, FRAMING_ERRORS
 from .box_model import PPC, frame_to_beats, pack_pixel, unpack_pixel
 from .grey_model import grey_model
@@ -104,7 +104,7 @@ class FrontEndModel:
     in_sync : bool
     """
 
-    def __init__(self, max_width=4096, max_height=2160, win_w=64, win_h=64):
+    def __init__(self, max_width=BUILD_MAX_WIDTH, max_height=BUILD_MAX_HEIGHT, win_w=64, win_h=64):
         self.max_wb = max_width // PPC
         self.max_height = max_height
         self.win_w, self.win_h = win_w, win_h

@@ -14,14 +14,27 @@ from dataclasses import dataclass
 
 from rtl.flow.simulators import BUILD, build_dir_for, run_cocotb
 from rtl.spec import timing
-# re-exported: sim/eval.py reads the bench's frame padding from here
+from rtl.spec.params import BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH
 from rtl.spec.timing import MIN_FRAME_CLOCKS
 from sw_ps.ops import FrameResult
 
-__all__ = ["run_system", "run_rtl", "RtlTracker", "RtlStep", "HDL", "MIN_FRAME_CLOCKS"]
+__all__ = ["run_system", "run_rtl", "RtlTracker", "RtlStep", "HDL", "MIN_FRAME_CLOCKS",
+           "check_frame_size"]
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 HDL = pathlib.Path(__file__).resolve().parent / "hdl" / "tb_mosse.v"
+
+
+def check_frame_size(width, height):
+    """Raise ValueError (one line) unless the emitted design takes ``width`` x ``height``.
+
+    The bench builds ``MosseTracker`` with its default frame limits; a larger
+    frame would only show as framing errors and time-outs.
+    """
+    timing.raster(width, height)        # positive, whole beats
+    if width > BUILD_MAX_WIDTH or height > BUILD_MAX_HEIGHT:
+        raise ValueError(f"frame {width}x{height} is larger than the {BUILD_MAX_WIDTH}x"
+                         f"{BUILD_MAX_HEIGHT} the RTL is elaborated for (rtl/spec/params.py)")
 
 
 def run_system(*, sequence, frames, simulator="verilator", width=3840, height=2160, seed=0,
@@ -32,6 +45,7 @@ def run_system(*, sequence, frames, simulator="verilator", width=3840, height=21
     as downscaled PNGs (``out_NNN.png``) before the raw files are removed.
     """
     from rtl.flow.build import emit_top
+    check_frame_size(width, height)
     hdl = timing.bench_parameters(width, height)
     # the frame size is a Verilog parameter of the bench: one build per size
     build_name = f"{name or 'system'}_{width}x{height}"
@@ -141,7 +155,7 @@ class RtlTracker:
         check_frame(frame)
         check_box(box, frame.shape)
         h, w = frame.shape[:2]
-        timing.raster(w, h)     # a width of whole beats: ValueError otherwise
+        check_frame_size(w, h)
         self.size = (float(box[2]), float(box[3]))
         self.dir = pathlib.Path(tempfile.mkdtemp(prefix="rtl_serve_", dir=BUILD))
         np.save(self.dir / "frame_0.npy", frame)
