@@ -22,7 +22,7 @@ from amaranth.lib.wiring import In
 from ..stream.frontend import VideoFrontEnd
 from ..stream.skid import SkidBuffer
 from ..stream.widthconv import PixelSerializer
-from .props import Harness, formal_module, free, handshake_rules, internal, popcount
+from .props import Harness, formal_module, free, handshake_rules, internal, past, popcount
 
 __all__ = ["SkidHarness", "SerializerHarness", "FrontEndHarness", "SEQ"]
 
@@ -230,7 +230,12 @@ class FrontEndHarness(Harness):
                         check=Assume, name="s_axis_video")
         handshake_rules(m, pv, vo.tvalid, vo.tready, [vo.tdata, vo.tuser, vo.tlast],
                         check=Assert, name="m_axis_video")
-        handshake_rules(m, pv, big.valid, big.ready, big.payload, check=Assert, name="big")
+        # A soft reset restarts the capture stream ``big`` and, in the same clock, the
+        # core that takes it (rtl/top.py resets both): the rule holds on ``big`` except
+        # in the clock after a soft reset. The video port keeps it on every clock.
+        reset_q = past(m, dut.soft_reset, "soft_reset_q")
+        handshake_rules(m, pv & ~reset_q, big.valid, big.ready, big.payload, check=Assert,
+                        name="big")
         m.d.comb += [
             Cover(vo.tvalid & vo.tready & vo.tlast),
             Cover(pv & ~vo.tready & vo.tvalid & ~vi.tready),   # back-pressure reaches the input
