@@ -73,7 +73,9 @@ class UpdateUnit(wiring.Component):
 
     @property
     def derive_cycles_per_entry(self):
-        return 2 + 1 + self.div_re.latency + 2
+        """Clocks per half-plane entry in a derive pass (``h_from_ps``): read,
+        latch, the divider, write (measured exactly by tests/rtl/test_update.py)."""
+        return 2 + 1 + self.div_re.latency + 1
 
     def elaborate(self, platform):
         m = Module()

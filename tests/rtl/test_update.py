@@ -129,4 +129,5 @@ def test_derive_pass_bit_exact(rng):
     assert [int(x) for x in res["h_re"].flat] == [int(x) for x in hr.flat]
     assert [int(x) for x in res["h_im"].flat] == [int(x) for x in hi.flat]
     assert [int(x) for x in res["a_re"].flat] == [int(x) for x in a_re.flat]  # untouched
-    assert res["cycles"] <= P.n_coef * dut.derive_cycles_per_entry + 2
+    # the start clock, then every entry at the documented rate
+    assert res["cycles"] == P.n_coef * dut.derive_cycles_per_entry + 1
