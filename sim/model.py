@@ -41,6 +41,7 @@ from rtl.stream.grey_model import check_weights, grey_model
 from rtl.stream.window_model import clamp_position, extract_window
 from rtl.update_model import divide_model, update_model
 from sim import kernel as ckernel
+from sw_ps.driver import psr_threshold_q
 from sw_ps.init import InitConfig, init_filter, quantise_ab
 from sw_ps.frames import box_at, box_centre, check_box, check_frame
 
@@ -154,8 +155,7 @@ class FixedTracker:
         if not isinstance(psr_threshold, (int, float)) or psr_threshold < 0:
             raise ValueError(f"psr_threshold={psr_threshold!r} must be a number >= 0")
         p = self.params
-        self.psr_threshold_q = min(int(round(psr_threshold * (1 << p.psr_frac))),
-                                   (1 << p.psr_width) - 1)
+        self.psr_threshold_q = psr_threshold_q(psr_threshold, p)
         self.init_config = init_config or InitConfig()
         self.grey_weights = check_weights(grey_weights or p.grey_weights)
         self.track = bool(track)

@@ -195,7 +195,7 @@ def main(argv=None):
         cycles = res["cycles_per_frame"]
         annotate_video(out / "video", scene, res["boxes"], out / "video.gif")
     wall = time.perf_counter() - t0
-    psr_one = 1 << FixedParams().psr_frac      # PSR registers are unsigned Q.psr_frac
+    psr_one = FixedParams().psr_scale         # PSR registers are unsigned Q.psr_frac
     gt = scene.boxes()[:frames]
     ev = evaluate(res["boxes"], gt, res["seconds"])
     report = dict(

@@ -171,7 +171,7 @@ def psr_threshold_q(value, params=None):
     params = _params(params)
     if not isinstance(value, (int, float)) or value < 0:
         raise ValueError(f"psr threshold {value!r} must be a number >= 0")
-    return min(int(round(value * (1 << params.psr_frac))), (1 << params.psr_width) - 1)
+    return min(int(round(value * params.psr_scale)), (1 << params.psr_width) - 1)
 
 
 # -- the tasks ------------------------------------------------------------------------

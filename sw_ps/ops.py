@@ -140,7 +140,7 @@ class FrameResult:
 
     def psr_value(self, params):
         """The PSR as a float, from ``params.psr_frac``."""
-        return self.psr / float(1 << params.psr_frac)
+        return self.psr / params.psr_scale
 
     def as_dict(self):
         """JSON-ready fields."""

@@ -129,7 +129,7 @@ def test_psr_against_float(rng):
         py, px, peak = peak_model(r)
         psr, parts = psr_model(r, py, px, P)
         ref = psr_float(r.astype(np.float64), P)[3]
-        assert abs(psr / (1 << P.psr_frac) - ref) < 2e-4 * ref + 2.0 ** -15
+        assert abs(psr / P.psr_scale - ref) < 2e-4 * ref + 2.0 ** -15
 
 
 def test_psr_wraps_and_edge_cases():

@@ -15,11 +15,9 @@ from dataclasses import dataclass
 from rtl.flow.simulators import BUILD, build_dir_for, run_cocotb
 from rtl.spec import timing
 from rtl.spec.params import BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH
-from rtl.spec.timing import MIN_FRAME_CLOCKS
 from sw_ps.ops import FrameResult
 
-__all__ = ["run_system", "run_rtl", "RtlTracker", "RtlStep", "HDL", "MIN_FRAME_CLOCKS",
-           "check_frame_size"]
+__all__ = ["run_system", "run_rtl", "RtlTracker", "RtlStep", "HDL", "check_frame_size"]
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 HDL = pathlib.Path(__file__).resolve().parent / "hdl" / "tb_mosse.v"

@@ -189,7 +189,7 @@ async def track(tb, model, frames, params):
         steps.append(dict(frame=k, rtl=[res.cx, res.cy], model=[r.cx, r.cy], peak=res.peak,
                           model_peak=r.peak, psr=res.psr, model_psr=r.psr, cycles=res.cycles,
                           flags=res.flags, match=ok))
-        scale = 1.0 / (1 << params.psr_frac)
+        scale = 1.0 / params.psr_scale
         tb.dut._log.info("frame %d: RTL (%d, %d) psr %.2f, model (%d, %d) psr %.2f, %d cycles%s",
                          k, res.cx, res.cy, res.psr * scale, r.cx, r.cy, r.psr * scale,
                          res.cycles, "" if ok else "  MISMATCH")

@@ -15,7 +15,7 @@ from .adapters import ModelAdapter, OpenCvAdapter, TrackerUnavailable
 from .protocol import DEFAULT_NANOTRACK_DIR, DEFAULT_PSR_THRESHOLD, HOLD_SUFFIX, SWEEP_PREFIX
 
 #: PSR registers are unsigned fixed point with ``psr_frac`` fraction bits.
-PSR_SCALE = 1.0 / (1 << FixedParams().psr_frac)
+PSR_SCALE = 1.0 / FixedParams().psr_scale
 
 
 @dataclass(frozen=True)

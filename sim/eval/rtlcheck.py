@@ -11,7 +11,7 @@ from .protocol import HW_FPS, HW_FPS_KEY, RTL_NAME, RTL_REFERENCE
 from .registry import TRACKERS, EvalOptions
 from .scoring import mean_of, score_run
 
-__all__ = ["rtl_results", "put_rtl", "frame_clocks", "min_frame_clocks"]
+__all__ = ["rtl_results", "put_rtl", "frame_clocks"]
 
 
 def _seq_base(name):
@@ -23,11 +23,6 @@ def frame_clocks(size):
     """Clocks per frame of the raster the test bench streams at ``size``
     (``rtl.spec.timing.frame_clocks``)."""
     return timing.frame_clocks(int(size[0]), int(size[1]))
-
-
-def min_frame_clocks():
-    """The bench's least clocks a frame (``rtl.spec.timing.MIN_FRAME_CLOCKS``)."""
-    return timing.MIN_FRAME_CLOCKS
 
 
 def _box_diff(a, b):

@@ -6,10 +6,11 @@ import pathlib
 
 import numpy as np
 
+from rtl.spec import timing
+
 from .aggregate import available_trackers, evaluated_sequences
 from .protocol import (GROUPS, HW_CLOCK_HZ, HW_CYCLES_PER_FRAME, HW_FPS, HW_FPS_KEY,
                        PLOT_ATTRIBUTES, RTL_NAME, RTL_REFERENCE)
-from .rtlcheck import min_frame_clocks
 
 __all__ = ["fmt", "fmt_fps", "summary_table", "sequence_table", "attribute_table", "rtl_table",
            "rtl_summary", "rtl_cycles_text", "sweep_table", "readme_reference",
@@ -248,7 +249,7 @@ def rtl_cycles_text(results):
     text = ("The CYCLES register (clocks from the start to the end of a frame's processing) "
             "read " + "; ".join(parts) + ". " +
             (f"(Below 1080p the bench pads the vertical blanking to at least "
-             f"{min_frame_clocks():,} clocks a frame so that a frame's processing fits in "
+             f"{timing.MIN_FRAME_CLOCKS:,} clocks a frame so that a frame's processing fits in "
              f"it; 4K60 needs no padding.) " if small else "") +
             ("Processing ends within the frame period, and the PL tracks one frame per "
              "input frame, so the hardware's rate is that of its input: " if fits else
