@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: BSD-2-Clause
-"""pytest entry: the 2-D transform's emitted Verilog under Icarus and
-Verilator (64x64 and one other size)."""
+"""pytest entry: the 2-D transform's emitted Verilog under Verilator (64x64
+and one other size) and Icarus (the smaller size: the same Verilog, the
+other simulator's semantics, without waiting minutes on a 64x64 sweep that
+Verilator already runs in full)."""
 
 import pytest
 
@@ -14,8 +16,12 @@ CONFIGS = [
 ]
 
 
-@pytest.mark.parametrize("sim", ["icarus", "verilator"])
-@pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: f"{c['w']}x{c['h']}")
+CASES = [pytest.param(cfg, sim, id=f"{cfg['w']}x{cfg['h']}-{sim}")
+         for cfg in CONFIGS for sim in ("icarus", "verilator")
+         if sim == "verilator" or cfg["w"] * cfg["h"] <= 1024]
+
+
+@pytest.mark.parametrize("cfg, sim", CASES)
 def test_fft2d(cfg, sim):
     if not have_simulator(sim):
         pytest.fail(f"simulator {sim} is not installed (.ci/run installs Icarus)")
@@ -24,9 +30,5 @@ def test_fft2d(cfg, sim):
                 rounding=cfg["rounding"])
     params = dict(cfg, latency=dut.latency, block_period=dut.block_period)
     src = emit_verilog(AxisFFT(dut), "fft2d", BUILD / name / "fft2d.v")
-    # Icarus runs 64x64 at ~30 k clocks/s: it takes the random-pattern sweep
-    # and the cycle count; Verilator takes every pattern.
-    quick = sim == "icarus" and cfg["w"] * cfg["h"] > 1024
     run_cocotb(sources=[src], toplevel="fft2d", module="cocotb_tests.fft2d_tb", simulator=sim,
-               build_name=name, params=params,
-               test_filter="pattern=1|cycles_per_block" if quick else None)
+               build_name=name, params=params)

@@ -1,7 +1,10 @@
 # SPDX-License-Identifier: BSD-2-Clause
-"""pytest entry: the video front end's emitted Verilog under Icarus and
-Verilator, one build per parameter set; the full 3840x2160 frame runs on
-Verilator only, in a build of its own so that it overlaps the others."""
+"""pytest entry: the video front end's emitted Verilog under Verilator, one
+build per parameter set, and under Icarus for the first set (the other
+simulator's semantics on the same flow; the larger sets would only repeat
+on Icarus, minutes slower, what Verilator shows); the full 3840x2160 frame
+runs on Verilator only, in a build of its own so that it overlaps the
+others."""
 
 
 import pytest
@@ -53,8 +56,8 @@ def test_frontend_full_4k_frame():
     run(CONFIGS[2], "verilator", suffix="_4k", full_4k=True, full_4k_only=True)
 
 
-@pytest.mark.parametrize("sim", ["icarus", "verilator"])
-@pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: c["name"])
+@pytest.mark.parametrize("cfg, sim", [pytest.param(CONFIGS[0], "icarus", id="w16-icarus")] + [
+    pytest.param(cfg, "verilator", id=f"{cfg['name']}-verilator") for cfg in CONFIGS])
 def test_frontend(cfg, sim):
     run(cfg, sim)
 

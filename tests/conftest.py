@@ -46,3 +46,27 @@ def pytest_collection_modifyitems(session, config, items):
     rest = [it for it in items if it.nodeid not in LONG]
     if len(long) == len(LONG) and rest:
         items[:] = [long[0], rest[0], *long[1:], *rest[1:]]
+
+
+def _group(nodeid):
+    """A test's group for the time report: its file, with the parameters of
+    the long tests kept apart (each is a group of its own)."""
+    return nodeid if nodeid in LONG else nodeid.split("::")[0]
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    """Time per test group (setup, call and teardown summed, over all
+    workers), longest first, with the share of the whole: where ``make
+    test``'s time goes, printed on every run."""
+    total = {}
+    for reports in terminalreporter.stats.values():
+        for rep in reports:
+            if getattr(rep, "when", None) in ("setup", "call", "teardown"):
+                g = _group(rep.nodeid)
+                total[g] = total.get(g, 0.0) + rep.duration
+    if not total:
+        return
+    whole = sum(total.values())
+    terminalreporter.write_sep("-", f"test time per group: {whole:.0f} s summed over workers")
+    for g, t in sorted(total.items(), key=lambda kv: -kv[1])[:25]:
+        terminalreporter.write_line(f"{t:8.1f} s  {100 * t / whole:5.1f} %  {g}")

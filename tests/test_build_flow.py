@@ -154,3 +154,39 @@ def test_flow_lints_clean(tmp_path):
     ok, counts, text = lint(path, top="mixed")
     assert ok, text
     assert set(counts) <= {"UNUSEDSIGNAL"}, counts
+
+
+MODULE = """module m(input wire c, input wire d, output reg q, output reg r, output reg s);
+  always @(posedge c)
+    q <= d;
+  always @(posedge c) begin
+    s = d;
+  end
+  always @(posedge c)
+    if (d) r <= q;
+endmodule
+"""
+
+
+def test_register_processes_merged_per_clock():
+    from rtl.flow.build import merge_register_processes
+    out = merge_register_processes(MODULE)
+    # the two one-statement non-blocking processes become one, before endmodule
+    assert out.count("always @(posedge c)") == 2
+    tail = out[out.index("  end\n") + 6:]
+    assert "always @(posedge c) begin\n    q <= d;\n    if (d) r <= q;\n  end\nendmodule" in tail
+    # the begin/end process (a blocking assignment) is left where it was
+    assert "always @(posedge c) begin\n    s = d;\n  end" in out
+    with pytest.raises(ValueError, match="exactly one module"):
+        merge_register_processes(MODULE + MODULE)
+
+
+def test_merged_top_keeps_every_register():
+    """The emitted top keeps each of Yosys's non-blocking assignments, in a
+    handful of processes instead of hundreds."""
+    from rtl.flow.build import merge_register_processes
+    from rtl.top import MosseTracker
+    text = convert(MosseTracker(), "mosse_tracker")
+    assert text.count(" <= ") > 400
+    assert text.count("always @(posedge") < 50
+    assert merge_register_processes(text) == text   # nothing left to gather

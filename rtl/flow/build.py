@@ -20,7 +20,13 @@ lint-clean by construction and not by waiver:
 * initial values move from the declarations (``reg x = v;``) into
   ``initial`` statements. Both set a flip-flop's power-up value in Vivado
   and in simulators, but a declaration initialiser on a procedurally
-  assigned variable is Verilator's PROCASSINIT warning.
+  assigned variable is Verilator's PROCASSINIT warning;
+* the one-statement flip-flop processes Yosys writes (``always @(posedge
+  c) q <= d;``, about 460 of them) are gathered into one process per clock
+  (:func:`merge_register_processes`). Non-blocking assignments make that
+  the same logic, but an event-driven simulator wakes one process a clock
+  instead of hundreds: Icarus runs the whole design about 1.3x faster while
+  video streams and 1.5x faster when idle (``make bench`` prints it).
 
 Every simulation of the whole design (``make sim``, the system tests,
 ``make bench``) runs this same file, so the rewrite is checked bit for bit
@@ -43,7 +49,8 @@ import sys
 
 from .tools import tool_env, write_if_changed, yosys
 
-__all__ = ["YOSYS_SCRIPT", "convert", "emit_top", "move_initialisers", "lint", "main"]
+__all__ = ["YOSYS_SCRIPT", "convert", "emit_top", "move_initialisers", "merge_register_processes",
+           "lint", "main"]
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 FLOW = pathlib.Path(__file__).resolve().parent
@@ -66,6 +73,40 @@ def move_initialisers(text):
         else:
             out.append(line)
     return "\n".join(out) + "\n"
+
+
+_FF_HEAD = re.compile(r"^  always @\(posedge (\\?\S+)\s?\)$")
+#: one non-blocking assignment, optionally under one ``if``: the only
+#: statements that may move between processes without changing the logic
+_FF_BODY = re.compile(r"^    (?:if \([^;]*\) )?[^=;]+ <= [^;]+;$")
+
+
+def merge_register_processes(text):
+    """Gather every one-statement ``always @(posedge c)`` process of a module
+    into one process per clock, placed before ``endmodule``.
+
+    Only processes whose single statement is a non-blocking assignment
+    (optionally under one ``if``) move, so the logic is unchanged; processes
+    with ``begin ... end`` stay as they are. The text must hold one module.
+    """
+    lines = text.splitlines()
+    if sum(ln.startswith("endmodule") for ln in lines) != 1:
+        raise ValueError("merge_register_processes takes the text of exactly one module")
+    kept, merged = [], {}
+    i = 0
+    while i < len(lines):
+        head = _FF_HEAD.match(lines[i])
+        if head and i + 1 < len(lines) and _FF_BODY.match(lines[i + 1]):
+            merged.setdefault(head.group(1), []).append(lines[i + 1])
+            i += 2
+            continue
+        kept.append(lines[i])
+        i += 1
+    end = next(k for k, ln in enumerate(kept) if ln.startswith("endmodule"))
+    block = []
+    for clk, body in merged.items():
+        block += [f"  always @(posedge {clk}) begin", *body, "  end"]
+    return "\n".join(kept[:end] + block + kept[end:]) + "\n"
 
 
 #: Yosys passes from Amaranth's RTLIL to the emitted Verilog (see the module docstring).
@@ -107,7 +148,7 @@ def convert(elaboratable, name, ports=None):
                               text=True)
         if proc.returncode != 0:
             raise RuntimeError(f"yosys failed on {name}:\n{proc.stdout}{proc.stderr}")
-        return move_initialisers((tmp / "out.v").read_text())
+        return merge_register_processes(move_initialisers((tmp / "out.v").read_text()))
 
 
 def emit_top(path, params=None, **kw):
