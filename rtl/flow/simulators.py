@@ -42,6 +42,13 @@ def _environ(extra):
                 os.environ[k] = v
 
 
+#: gcc level of Verilator's per-cycle code (``OPT_FAST``) in cocotb builds:
+#: -O2 streamed the 4K system bench 1.08x faster than verilated.mk's -Os
+#: (337 k against 312 k clocks/s, one run each, same machine), at the same
+#: build time.
+VERILATOR_OPT_FAST = "-O2"
+
+
 def run_cocotb(*, sources, toplevel, module, simulator, build_name, params=None, testcase=None,
                timing=False, extra_build_args=(), waves=False, seed=None, test_filter=None,
                hdl_parameters=None, test_dir=None):
@@ -72,7 +79,12 @@ def run_cocotb(*, sources, toplevel, module, simulator, build_name, params=None,
     """
     if simulator not in SIMULATORS:
         raise ValueError(f"unknown simulator {simulator!r}; known: {SIMULATORS}")
-    with _environ(verilator_env() if simulator == "verilator" else {}):
+    env = {}
+    if simulator == "verilator":
+        env = verilator_env()
+        # make-variable overrides travel in MAKEFLAGS, as verilator_env's own
+        env["MAKEFLAGS"] = f"{env.get('MAKEFLAGS', '')} OPT_FAST={VERILATOR_OPT_FAST}".strip()
+    with _environ(env):
         return _build_and_run(sources=sources, toplevel=toplevel, module=module,
                               simulator=simulator, build_name=build_name, params=params,
                               testcase=testcase, timing=timing,
@@ -90,9 +102,9 @@ def _build_and_run(*, sources, toplevel, module, simulator, build_name, params, 
     runner = get_runner(simulator)
     build_args = list(extra_build_args)
     if simulator == "verilator":
-        # Verilator's own optimisations; the C++ keeps verilated.mk's levels
-        # (-Os for the per-cycle code, -O0 for construction code, which gcc
-        # otherwise takes minutes to optimise on designs with many signals).
+        # Verilator's own optimisations; the per-cycle C++ is compiled at
+        # VERILATOR_OPT_FAST, the construction code keeps verilated.mk's -O0
+        # (gcc otherwise takes minutes to optimise it on designs with many signals).
         build_args += ["-Wno-fatal", "-O3", "--x-assign", "fast", "--x-initial", "fast"]
         # The runner asks for --public-flat-rw, which makes every signal VPI-writable and
         # moves all combinational logic into Verilator's input region, re-evaluated on
