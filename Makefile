@@ -14,7 +14,7 @@ JOBS   ?= auto
 
 help:
 	@echo "make all          - verilog, lint, docs and test"
-	@echo "make sim          - run the default synthetic 4K sequence (FRAMES=, SEQ=, SIM=verilator|icarus|model)"
+	@echo "make sim          - run the default synthetic 4K sequence (FRAMES=, SEQ=, SIM=verilator|cocotb|icarus|model)"
 	@echo "make test         - all tests (pytest, cocotb, lint, import layers)"
 	@echo "make test-fast    - the tests without the long 4K simulations (pytest -m \"not long\")"
 	@echo "make formal       - the formal proofs (SymbiYosys), prints each one's runtime"
@@ -59,7 +59,7 @@ docs: $(STAMP)
 bench: $(STAMP)
 	@mkdir -p build/bench
 	$(PY) -m sim.fft_sqnr --json build/bench/fft_sqnr.json
-	$(PY) -m sim.bench --out build/bench
+	$(PY) -m sim.bench --out build/bench --docs docs/simulation.md
 
 synth: $(STAMP)
 	$(PY) -m rtl.flow.synth --out build/synth

@@ -4,9 +4,10 @@ frames through the emitted Verilog, the PS side run by the PS driver's own
 sequences (sw_ps.driver over AXI), every frame's position, peak and PSR equal
 to the bit-exact model's, the output video checked.
 
-The 4K cases are the full-size proof and take many minutes; the 720p case
-(the same bench with the 1280x720p60 raster of rtl/spec/timing.py) runs the
-same checks on Verilator in a fraction of the time.
+The 4K cases are the full-size proof and take minutes. The same sequence
+and checks at 720p and 4K on the C++ Verilator harness are in
+tests/test_cxx_harness.py; this bench (cocotbext-axi masters, the emulated
+AXI BRAM Controller) stays the reference harness.
 """
 
 import pytest
@@ -22,10 +23,6 @@ CASES = [
     # bench at 3840x2160 with fewer frames (1 pass-through, 1 capture, 1 tracked)
     pytest.param(dict(simulator="icarus", frames=2, width=3840, height=2160,
                       check_coefs=False), id="icarus"),
-    # the same checks at 1280x720 on Verilator, for make test-fast (no Icarus case at
-    # 720p: the Icarus 4K case above runs the same Verilog through the other simulator)
-    pytest.param(dict(simulator="verilator", frames=4, width=1280, height=720,
-                      check_coefs=True), id="verilator-720p"),
 ]
 
 

@@ -5,10 +5,14 @@ Backends
 --------
 ``model``
     The bit-exact model (``sim/model.py``).
-``verilator`` / ``icarus``
-    The emitted Verilog, cycle by cycle, with the bit-exact model alongside
+``verilator``
+    The emitted Verilog, cycle by cycle, on Verilator in the C++ harness
+    (``sim/cosim/cxx_run.py``), with the bit-exact model alongside
     (``rtl_model_mismatches`` counts frames whose position, peak or PSR
     differ).
+``cocotb`` / ``icarus``
+    The same through the cocotb system bench (``sim/cosim/rtl_run.py``,
+    the reference harness) on Verilator or on Icarus.
 
 Writes ``report.json``, ``last_frame.png`` (annotated, downscaled, with a
 full-resolution inset around the target) and ``trajectory.png`` to ``--out``.
@@ -30,7 +34,9 @@ from .model import FixedTracker
 
 __all__ = ["run_model", "annotate", "plot_trajectory", "main"]
 
-BACKENDS = ("model", "verilator", "icarus")
+BACKENDS = ("model", "verilator", "cocotb", "icarus")
+#: The cocotb bench's simulator of each backend that runs through it.
+COCOTB_SIMULATORS = {"cocotb": "verilator", "icarus": "icarus"}
 
 
 def annotate(frame, pred_box, gt_box, scale=0.25, inset=256):
@@ -189,8 +195,13 @@ def main(argv=None):
         mismatches = None
         cycles = None
     else:
-        from .cosim.rtl_run import run_rtl
-        res = run_rtl(scene, frames, simulator=a.backend, out=out, progress=not a.no_progress)
+        if a.backend == "verilator":
+            from .cosim.cxx_run import run_rtl_cxx
+            res = run_rtl_cxx(scene, frames, out=out, progress=not a.no_progress)
+        else:
+            from .cosim.rtl_run import run_rtl
+            res = run_rtl(scene, frames, simulator=COCOTB_SIMULATORS[a.backend], out=out,
+                          progress=not a.no_progress)
         mismatches = res["mismatches"]
         cycles = res["cycles_per_frame"]
         annotate_video(out / "video", scene, res["boxes"], out / "video.gif")

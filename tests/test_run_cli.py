@@ -15,6 +15,7 @@ BAD = [
     (["--out", "/dev/null/x"], "--out /dev/null/x: cannot write there"),
     (["--backend", "verilator", "--width", "4200"], "larger than the 4096x2160 the RTL is "
                                                      "elaborated for"),
+    (["--backend", "cocotb", "--width", "4200"], "larger than the 4096x2160"),
 ]
 
 

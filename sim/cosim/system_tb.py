@@ -28,21 +28,17 @@ from cocotb.triggers import ClockCycles, Event, FallingEdge, First, RisingEdge, 
 from rtl.flow.simulators import cocotb_params
 from rtl.spec import layout, timing
 from rtl.spec.params import FixedParams
-from rtl.spec.regmap import by_name
 from rtl.stream.box_model import draw_box
+from sim.cosim.checks import BOX_RGB, BOX_THICKNESS, box_for
+from sim.cosim.checks import h_mismatches as _h_mismatches
 from sim.cosim.ps_runner import CocotbRunner
 from sim.model import FixedTracker
 from sim.scenes import get_scene
 from sim.video_io import frame_to_tb_bytes, tb_bytes_to_frame
-from sw_ps import driver, regs
+from sw_ps import driver
 from sw_ps.init import InitConfig
 
 P = cocotb_params()
-#: Box line thickness the PS sets (pixels).
-BOX_THICKNESS = 2
-#: The box colour: BOX_COLOUR's reset (the PS leaves it), as (R, G, B).
-_C = regs.unpack("BOX_COLOUR", by_name("BOX_COLOUR").reset)
-BOX_RGB = (_C["r"], _C["g"], _C["b"])
 
 
 class SystemTB:
@@ -125,17 +121,6 @@ class SystemTB:
         return res
 
 
-def box_for(tb, k, init_pos):
-    """Position the front end latched at frame k's start of frame: the last
-    result whose interrupt came before the frame was handed over."""
-    t_sof = tb.sent[k]
-    pos = init_pos
-    for t, p in tb.irq_log:
-        if t < t_sof:
-            pos = p
-    return pos
-
-
 async def ps_initialise(tb, params, frame0, x0, y0, box_w, box_h, init_cfg):
     """Frame 0 through with tracking off (the front end learns the size and
     the output must equal the input), then the PS driver's initialisation
@@ -152,13 +137,6 @@ async def ps_initialise(tb, params, frame0, x0, y0, box_w, box_h, init_cfg):
     patch, _ = await tb.runner.run(driver.initialise(x0, y0, box_w, box_h, params, init_cfg,
                                                  BOX_THICKNESS), before_wait=feed)
     return patch
-
-
-def _h_mismatches(got, model, parts):
-    """Words of ``parts`` (read back from the RTL) that differ from the model's."""
-    want = {layout.PART_A_RE: model.a_re, layout.PART_A_IM: model.a_im, layout.PART_B: model.b,
-            layout.PART_H_RE: model.h_re, layout.PART_H_IM: model.h_im}
-    return sum(int(x) != int(y) for p in parts for x, y in zip(got[p].flat, want[p].flat))
 
 
 async def check_video(tb, frames, init_pos, box_w, box_h):

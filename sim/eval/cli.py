@@ -17,7 +17,7 @@ from ..scenes import SUITE
 from .protocol import (DEFAULT_NANOTRACK_DIR, DEFAULT_OUT, DEFAULT_PSR_THRESHOLD,
                        DEFAULT_RTL_FRAMES, DEFAULT_RTL_SEQUENCES, HOLD_SWEEP, PSR_SWEEP,
                        RTL_NAME, RTL_REFERENCE)
-from .registry import TRACKERS, EvalOptions
+from .registry import RTL_HARNESSES, TRACKERS, EvalOptions
 from .report import write_docs, write_outputs
 from .runner import merge_rtl_check, run_evaluation, run_rtl_check
 from .sources import (SourceSpec, parse_rtl_item, resolve_rtl_sequences, spec_from_meta,
@@ -98,6 +98,9 @@ def build_parser():
                          f"name among --sequences, or a synthetic name; default on full "
                          f"runs: {' '.join(DEFAULT_RTL_SEQUENCES)}; --quick or no values: "
                          f"none)")
+    ap.add_argument("--rtl-harness", choices=RTL_HARNESSES, default=RTL_HARNESSES[0],
+                    help="what runs mosse4k-rtl: cxx, the C++ Verilator harness in process "
+                         "(default), or cocotb, the cocotb system bench")
     ap.add_argument("--rtl-frames", type=int, default=DEFAULT_RTL_FRAMES, metavar="N",
                     help=f"frames of an --rtl-sequences entry without [:N] "
                          f"(default {DEFAULT_RTL_FRAMES})")
@@ -251,7 +254,8 @@ def main(argv=None):
     cpu = os.cpu_count() or 1
     opts = EvalOptions(psr_threshold=a.psr_threshold, nanotrack_dir=a.nanotrack_dir,
                        scales=tuple(a.scale),
-                       cv_threads=(max(1, cpu // jobs) if jobs > 1 else None))
+                       cv_threads=(max(1, cpu // jobs) if jobs > 1 else None),
+                       rtl_harness=a.rtl_harness)
     rtl_specs, rtl_errors = [], []
     if RTL_NAME in trackers:
         rtl_specs, rtl_errors = resolve_rtl_sequences(rtl_items, specs, otb, a.rtl_frames,
@@ -274,7 +278,8 @@ def _merge_from_args(results, a, rtl_items, argv):
     otb = [pathlib.Path(p) for p in find_sequences(a.sequences)]
     # The threshold of the saved run, so that the reference is its mosse4k-hw.
     thr = run.get("psr_threshold", a.psr_threshold)
-    opts = EvalOptions(psr_threshold=thr, nanotrack_dir=a.nanotrack_dir)
+    opts = EvalOptions(psr_threshold=thr, nanotrack_dir=a.nanotrack_dir,
+                       rtl_harness=a.rtl_harness)
     specs, errors = resolve_rtl_sequences(rtl_items, saved, otb, a.rtl_frames, a.width,
                                           a.height, a.seed_offset)
     entry, check = run_rtl_check(specs, opts, jobs=max(1, min(a.jobs, len(specs))),

@@ -32,11 +32,20 @@ class EvalOptions:
         Per-tracker downscale overrides.
     cv_threads : int or None
         ``cv2.setNumThreads`` in the workers (None: OpenCV's default).
+    rtl_harness : str
+        What runs ``mosse4k-rtl``: ``"cxx"``, the C++ Verilator harness in
+        process (``sim.cosim.cxx_run.CxxTracker``), or ``"cocotb"``, the
+        cocotb system bench in a child process (``sim.cosim.rtl_run.RtlTracker``).
     """
     psr_threshold: float = DEFAULT_PSR_THRESHOLD
     nanotrack_dir: str = str(DEFAULT_NANOTRACK_DIR)
     scales: tuple = ()
     cv_threads: int = None
+    rtl_harness: str = "cxx"
+
+    def __post_init__(self):
+        if self.rtl_harness not in RTL_HARNESSES:
+            raise ValueError(f"rtl_harness={self.rtl_harness!r} is not one of {RTL_HARNESSES}")
 
     def scale_of(self, name):
         """Per-axis downscale of tracker ``name`` (a sweep variant takes its base's)."""
@@ -48,10 +57,16 @@ class EvalOptions:
 
 
 RTL_MISSING = "mosse4k-rtl needs the RTL co-simulation (sim/cosim/rtl_run.py), not built yet"
+#: The harnesses that can run ``mosse4k-rtl`` (:attr:`EvalOptions.rtl_harness`), default first.
+RTL_HARNESSES = ("cxx", "cocotb")
 
 
-def _rtl_class():
-    """``sim.cosim.rtl_run.RtlTracker``, or :class:`TrackerUnavailable` saying why not."""
+def _rtl_class(harness=RTL_HARNESSES[0]):
+    """The RTL tracker class of ``harness``: ``sim.cosim.cxx_run.CxxTracker``
+    (``"cxx"``) or ``sim.cosim.rtl_run.RtlTracker`` (``"cocotb"``), or
+    :class:`TrackerUnavailable` saying why not. Both need the RTL
+    co-simulation module ``sim/cosim/rtl_run.py`` (the C++ harness takes
+    its frame-size check and result type from it)."""
     try:
         mod = importlib.import_module("sim.cosim.rtl_run")
     except ModuleNotFoundError as e:
@@ -64,6 +79,12 @@ def _rtl_class():
     cls = getattr(mod, "RtlTracker", None)
     if cls is None:
         raise TrackerUnavailable(f"{RTL_MISSING} (sim/cosim/rtl_run.py has no RtlTracker class)")
+    if harness == "cxx":
+        try:
+            cls = importlib.import_module("sim.cosim.cxx_run").CxxTracker
+        except Exception as e:
+            raise TrackerUnavailable(f"mosse4k-rtl: sim/cosim/cxx_run.py does not import: "
+                                     f"{type(e).__name__}: {e}") from None
     try:
         from rtl.flow.simulators import have_simulator
         have = have_simulator("verilator")
@@ -104,8 +125,16 @@ def _build_float(name, opts):
                         scale=opts.scale_of(name))
 
 
+def _rtl_class_of(opts):
+    """:func:`_rtl_class` for ``opts.rtl_harness``; the default harness is
+    looked up with no argument (the form stand-ins for the RTL replace)."""
+    if opts.rtl_harness == RTL_HARNESSES[0]:
+        return _rtl_class()
+    return _rtl_class(opts.rtl_harness)
+
+
 def _build_rtl(name, opts):
-    cls = _rtl_class()
+    cls = _rtl_class_of(opts)
     # Expected interface: FixedTracker's (init(frame, box), update(frame) ->
     # (ok, box), .last.psr in Q16.16, .last.updated, .last.cycles) and close().
     ad = ModelAdapter(name, cls(psr_threshold=opts.psr_threshold), psr_scale=PSR_SCALE,
@@ -172,9 +201,10 @@ TRACKERS = {s.name: s for s in (
     TrackerSpec("mosse4k-float", "ours", "float64 reference (sw_ps.float_tracker."
                 "FloatTracker), same gate", _build_float),
     TrackerSpec("mosse4k-rtl", "ours", "the emitted Verilog of the whole design under "
-                "Verilator through the system test bench (sim.cosim.rtl_run.RtlTracker), same "
-                "gate; only on the RTL check sequences", _build_rtl,
-                check=lambda o: _rtl_class(), hardware=True),
+                "Verilator in the C++ harness (sim.cosim.cxx_run.CxxTracker; --rtl-harness "
+                "cocotb: the cocotb system bench, sim.cosim.rtl_run.RtlTracker), same gate; "
+                "only on the RTL check sequences", _build_rtl,
+                check=lambda o: _rtl_class_of(o), hardware=True),
     TrackerSpec("opencv-mosse", "correlation filter", "OpenCV legacy MOSSE",
                 _opencv(lambda: cv2.legacy.TrackerMOSSE_create(), fixed_size=True)),
     TrackerSpec("opencv-kcf", "correlation filter", "OpenCV KCF (default parameters)",

@@ -1,0 +1,41 @@
+# SPDX-License-Identifier: BSD-2-Clause
+"""Checks shared by the two system benches: the cocotb one
+(``sim/cosim/system_tb.py``) and the C++ harness's (``sim/cosim/cxx_run.py``).
+
+No cocotb here, so that the C++ harness runs without it.
+"""
+
+from rtl.spec import layout
+from rtl.spec.regmap import by_name
+from sw_ps import regs
+
+__all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches"]
+
+#: Box line thickness the PS sets (pixels).
+BOX_THICKNESS = 2
+#: The box colour: BOX_COLOUR's reset (the PS leaves it), as (R, G, B).
+_C = regs.unpack("BOX_COLOUR", by_name("BOX_COLOUR").reset)
+BOX_RGB = (_C["r"], _C["g"], _C["b"])
+
+
+def box_for(tb, k, init_pos):
+    """Position the front end latched at frame k's start of frame: the last
+    result whose interrupt came before the frame was handed over.
+
+    ``tb.sent[k]`` is the cycle frame ``k`` was handed over (or its start
+    of frame was taken), ``tb.irq_log`` the ``(cycle, position)`` of every
+    frame result.
+    """
+    t_sof = tb.sent[k]
+    pos = init_pos
+    for t, p in tb.irq_log:
+        if t < t_sof:
+            pos = p
+    return pos
+
+
+def h_mismatches(got, model, parts):
+    """Words of ``parts`` (read back from the RTL) that differ from the model's."""
+    want = {layout.PART_A_RE: model.a_re, layout.PART_A_IM: model.a_im, layout.PART_B: model.b,
+            layout.PART_H_RE: model.h_re, layout.PART_H_IM: model.h_im}
+    return sum(int(x) != int(y) for p in parts for x, y in zip(got[p].flat, want[p].flat))
