@@ -35,9 +35,10 @@ The package, one job a module:
 
 The RTL check
 -------------
-``mosse4k-rtl`` (the emitted Verilog under Verilator, :class:`sim.cosim.rtl_run.
-RtlTracker`) takes seconds (360x240) to 40 s (4K) a frame, so it never runs on the
-evaluation's sequences. It runs on the short *RTL check* sequences
+``mosse4k-rtl`` (the emitted Verilog under Verilator in the C++ harness,
+:class:`sim.cosim.cxx_run.CxxTracker`; ``--rtl-harness cocotb`` takes the cocotb
+bench, :class:`sim.cosim.rtl_run.RtlTracker`) simulates every clock of every frame
+(2.5 M clocks a 4K frame), so it never runs on the evaluation's sequences. It runs on the short *RTL check* sequences
 (``--rtl-sequences``, default :data:`DEFAULT_RTL_SEQUENCES`), each a separate
 entry named ``NAME[:N]`` on which ``mosse4k-hw`` runs too, on the same
 frames, as the reference. results.json gets ``rtl_check`` (per sequence:
