@@ -3,8 +3,8 @@
 build per parameter set, and under Icarus for the first set (the other
 simulator's semantics on the same flow; the larger sets would only repeat
 on Icarus, minutes slower, what Verilator shows); the full 3840x2160 frame
-runs on Verilator only, in a build of its own so that it overlaps the
-others."""
+runs on Verilator only, sharing the 64x64 build and running in a folder of its own
+so that it overlaps the others."""
 
 
 import pytest
@@ -26,34 +26,41 @@ CONFIGS = [
 ]
 
 
-def build(cfg, where, suffix=""):
+def build(cfg, where):
     """Emit the configuration's Verilog into ``build/cocotb/<name>/<where>/``
     (one copy per simulator: parallel workers never write a file another
     one is compiling)."""
     core = VideoFrontEnd(max_width=cfg["max_width"], max_height=cfg["max_height"],
                          win_w=cfg["win_w"], win_h=cfg["win_h"])
-    name = f"frontend_{cfg['name']}{suffix}"
+    name = f"frontend_{cfg['name']}"
     params = dict(cfg, latency=core.latency, big_latency=core.big_latency,
                   fifo_depth=core.fifo_depth)
     src = emit_verilog(core, "frontend", BUILD / name / where / "frontend.v")
     return name, src, params
 
 
-def run(cfg, sim, suffix="", **extra):
+def run(cfg, sim, run_dir=None, **extra):
+    """Build (once per configuration and simulator) and run the bench;
+    ``run_dir`` runs it in a folder of its own, sharing the build."""
     if not have_simulator(sim):
         pytest.fail(f"simulator {sim} is not installed (.ci/run installs Icarus)")
-    name, src, params = build(cfg, sim, suffix)
+    name, src, params = build(cfg, sim)
     params.update(extra, sim=sim)
+    test_dir = None
+    if run_dir is not None:
+        test_dir = BUILD / name / run_dir
+        test_dir.mkdir(parents=True, exist_ok=True)
     try:
         run_cocotb(sources=[src], toplevel="frontend", module="cocotb_tests.frontend_tb",
-                   simulator=sim, build_name=name, params=params)
+                   simulator=sim, build_name=name, params=params, test_dir=test_dir)
     except AssertionError as e:
         raise AssertionError(f"{e} (seed {cfg['seed']}; the cocotb log names the failing "
                              f"test and its derived seed)") from e
 
 
 def test_frontend_full_4k_frame():
-    run(CONFIGS[2], "verilator", suffix="_4k", full_4k=True, full_4k_only=True)
+    # the w64 build of test_frontend, run in a folder of its own so the two overlap
+    run(CONFIGS[2], "verilator", run_dir="run_4k", full_4k=True, full_4k_only=True)
 
 
 @pytest.mark.parametrize("cfg, sim", [pytest.param(CONFIGS[0], "icarus", id="w16-icarus")] + [
