@@ -90,14 +90,15 @@ def config_constants(params=None):
     -------
     dict
         ``{"CONFIG": {"log2_win_w": ..., "log2_win_h": ..., "fft_width": ...,
-        "coef_width": ...}}``
+        "coef_width": ..., "grey_bits": ...}}``
     """
     if params is None:
         params = FixedParams()
     if not isinstance(params, FixedParams):
         raise TypeError(f"params={params!r} must be a FixedParams")
     return {"CONFIG": {"log2_win_w": ilog2(params.win_w), "log2_win_h": ilog2(params.win_h),
-                       "fft_width": params.fft_width, "coef_width": params.coef_width}}
+                       "fft_width": params.fft_width, "coef_width": params.coef_width,
+                       "grey_bits": params.grey_bits}}
 
 
 class AxiLiteRegs(wiring.Component):

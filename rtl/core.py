@@ -38,7 +38,7 @@ cannot be torn, so it is not double-buffered.
 """
 
 from amaranth import Cat, Module, Mux, Signal, signed
-from amaranth.lib import data, stream, wiring
+from amaranth.lib import stream, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
@@ -46,6 +46,7 @@ from .cmul import CorrelationMultiplier
 from .coef_store import CoefStore
 from .fft.fft2d import FFT2D
 from .spec.params import X_WIDTH, Y_WIDTH, FixedParams
+from .stream import widthconv
 from .patch_store import PatchStore
 from .peak import PeakPsr
 from .preproc import Preprocessor
@@ -56,9 +57,9 @@ __all__ = ["TrackerCore", "big_layout"]
 
 
 def big_layout(params):
-    """Payload of the front end's big-window stream."""
-    return data.StructLayout({"grey": 8, "col": range(params.big_w), "row": range(params.big_h),
-                              "in_win": 1, "first": 1, "last": 1})
+    """Payload of the front end's big-window stream
+    (:func:`rtl.stream.widthconv.big_layout` for these parameters)."""
+    return widthconv.big_layout(params.win_w, params.win_h, params.grey_bits)
 
 
 class TrackerCore(wiring.Component):
@@ -145,8 +146,9 @@ class TrackerCore(wiring.Component):
         wiring.connect(m, wiring.flipped(self.bram_coef), cs.bram)
         wiring.connect(m, wiring.flipped(self.bram_patch), ps.bram)
 
-        # -- big-window buffer: written by the front end, read by the reader --
-        big = Memory(shape=8, depth=p.big_w * p.big_h, init=[])
+        # -- big-window buffer: written by the front end, read by the reader;
+        #    one grey pixel a word, at (row, col) --
+        big = Memory(shape=p.grey_bits, depth=p.big_w * p.big_h, init=[])
         m.submodules.big = big
         bw = big.write_port()
         br = big.read_port()

@@ -35,8 +35,11 @@ __all__ = ["Preprocessor", "pixel_layout", "model"]
 model = preprocess
 
 
-def pixel_layout():
-    return data.StructLayout({"grey": 8, "first": 1, "last": 1})
+def pixel_layout(params=None):
+    """A window pixel as the reader replays it: ``params.grey_bits`` of grey
+    (default :class:`FixedParams`) and the window's ``first``/``last``."""
+    params = params or FixedParams()
+    return data.StructLayout({"grey": params.grey_bits, "first": 1, "last": 1})
 
 
 class Preprocessor(wiring.Component):
@@ -48,7 +51,7 @@ class Preprocessor(wiring.Component):
 
     Attributes
     ----------
-    i : In(stream.Signature(pixel_layout()))
+    i : In(stream.Signature(pixel_layout(params)))
     o : Out(stream.Signature(fft_layout(fft_width)))
     flat : Out(1)
         The last window was flat (``R < N``: all zeros out).
@@ -73,7 +76,7 @@ class Preprocessor(wiring.Component):
         self.sqrt = SeqIsqrt(self._vw)
         self.div = SeqDivider(self._n_bits + p.inv_frac + 1, self._rw, self._invw)
         super().__init__({
-            "i": In(stream.Signature(pixel_layout())),
+            "i": In(stream.Signature(pixel_layout(p))),
             "o": Out(stream.Signature(fft_layout(p.fft_width))),
             "flat": Out(1),
             "overflow": Out(1),
@@ -99,7 +102,8 @@ class Preprocessor(wiring.Component):
         m.submodules.sqrt = sqrt = self.sqrt
         m.submodules.div = div = self.div
 
-        lut = Memory(shape=lw, depth=256, init=[int(v) for v in log_lut(p)])
+        # one entry per grey value: 2**grey_bits, the same output width
+        lut = Memory(shape=lw, depth=p.grey.lut_depth, init=[int(v) for v in log_lut(p)])
         hq = hann_quadrant(p)
         hann = Memory(shape=p.hann_bits, depth=(H // 2) * (W // 2),
                       init=[int(v) for v in hq.reshape(-1)])

@@ -1,9 +1,13 @@
 # SPDX-License-Identifier: BSD-2-Clause
 """Bit-exact model of the window preprocessing (the executable spec).
 
-For one ``win_h x win_w`` window of grey pixels ``p`` (uint8):
+For one ``win_h x win_w`` window of grey pixels ``p`` (``grey_bits`` wide:
+uint8 for 8, uint16 for 10):
 
-1. ``L = LUT[p]``, ``LUT[g] = round(ln(1 + g) * 2**log_frac)`` (unsigned).
+1. ``L = LUT[p]``, ``LUT[g] = round(ln(1 + g') * 2**log_frac)`` (unsigned,
+   ``2**grey_bits`` entries), ``g' = g / 2**(grey_bits - 8)`` the grey in
+   8-bit units: the LUT's output range, and so everything after it, is the
+   same at every grey width (``log_width`` bits).
 2. Statistics over the window (exact integers): ``S1 = sum(L)``,
    ``S2 = sum(L**2)``, ``V = N*S2 - S1**2`` (``N**2`` times the variance),
    ``mean = (S1 + N/2) >> log2(N)``, ``R = isqrt(V)`` (``N`` times the
@@ -24,14 +28,21 @@ import math
 import numpy as np
 
 from .spec.fixed import round_shift, saturate
+from .stream.grey_model import check_grey
 
 __all__ = ["log_lut", "hann_quadrant", "hann_table", "preprocess", "window_stats"]
 
 
 def log_lut(params):
-    """The 256-entry log LUT (int64)."""
-    g = np.arange(256, dtype=np.float64)
-    return np.floor(np.log1p(g) * float(1 << params.log_frac) + 0.5).astype(np.int64)
+    """The log LUT, ``params.grey.lut_depth`` entries (int64).
+
+    ``floor(ln(1 + g / 2**unit_shift) * 2**log_frac + 0.5)``; the division
+    by a power of two is exact in float64, so the 8-bit table is
+    ``ln(1 + g)`` exactly as before.
+    """
+    g = params.grey
+    units = np.arange(g.lut_depth, dtype=np.float64) / float(1 << g.unit_shift)
+    return np.floor(np.log1p(units) * float(1 << params.log_frac) + 0.5).astype(np.int64)
 
 
 def hann_quadrant(params):
@@ -76,7 +87,9 @@ def preprocess(pixels, params, lut=None, hann=None):
 
     Parameters
     ----------
-    pixels : numpy.ndarray of uint8, shape (win_h, win_w)
+    pixels : numpy.ndarray, shape (win_h, win_w)
+        ``params.grey_bits``-bit grey: uint8 for 8, uint16 (at most 1023)
+        for 10.
     params : FixedParams
 
     Returns
@@ -86,9 +99,7 @@ def preprocess(pixels, params, lut=None, hann=None):
     stats : dict
         As :func:`window_stats`, plus ``overflow`` (bool).
     """
-    if not isinstance(pixels, np.ndarray) or pixels.dtype != np.uint8:
-        raise TypeError(f"pixels must be a uint8 numpy array, got {type(pixels).__name__} "
-                        f"{getattr(pixels, 'dtype', '')}")
+    check_grey(pixels, params.grey_bits, "pixels")
     if pixels.shape != (params.win_h, params.win_w):
         raise ValueError(f"pixels shape {pixels.shape} is not the window "
                          f"({params.win_h}, {params.win_w})")

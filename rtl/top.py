@@ -57,7 +57,9 @@ class MosseTracker(wiring.Component):
     The register file resets to the parameters (``GREY_WEIGHTS`` to
     ``params.grey_weights``, see :func:`rtl.spec.regmap.registers`), so that
     the gateware after reset computes what :class:`sim.model.FixedTracker`
-    with the same parameters does.
+    with the same parameters does. ``params.grey_bits`` sets the grey width
+    of the front end, the big-window buffer, the log LUT and the patch BRAM
+    together (its layout: ``rtl/spec/layout.py``).
     """
 
     def __init__(self, params=None, *, max_width=BUILD_MAX_WIDTH, max_height=BUILD_MAX_HEIGHT):
@@ -65,7 +67,7 @@ class MosseTracker(wiring.Component):
         if not isinstance(p, FixedParams):
             raise TypeError(f"params must be FixedParams, got {type(p).__name__}")
         self.frontend = VideoFrontEnd(max_width=max_width, max_height=max_height,
-                                      win_w=p.win_w, win_h=p.win_h)
+                                      win_w=p.win_w, win_h=p.win_h, grey_bits=p.grey_bits)
         self.core = TrackerCore(p)
         self.regs = AxiLiteRegs(registers(p), constants=config_constants(p))
         # the edge interfaces are the sub-components' own, flattened to

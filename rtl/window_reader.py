@@ -53,8 +53,8 @@ class WindowReader(wiring.Component):
             "cx": In(signed(COORD)), "cy": In(signed(COORD)),
             "bx": In(signed(COORD)), "by": In(signed(COORD)),
             "fw": In(FW_WIDTH), "fh": In(FH_WIDTH),
-            "mem_addr": Out(range(n)), "mem_en": Out(1), "mem_data": In(8),
-            "o": Out(stream.Signature(pixel_layout())),
+            "mem_addr": Out(range(n)), "mem_en": Out(1), "mem_data": In(p.grey_bits),
+            "o": Out(stream.Signature(pixel_layout(p))),
         })
 
     def elaborate(self, platform):
@@ -74,7 +74,9 @@ class WindowReader(wiring.Component):
         i = Signal(range(max(p.patch_w, W) + 1))
         j = Signal(range(max(p.patch_h, H) + 1))
 
-        q = fifo.SyncFIFO(width=10, depth=4)
+        gb = p.grey_bits
+        # a pixel and its first/last tag
+        q = fifo.SyncFIFO(width=gb + 2, depth=4)
         m.submodules.q = q
         inflight = Signal()
         tag = Signal(2)
@@ -112,9 +114,9 @@ class WindowReader(wiring.Component):
             q.w_en.eq(inflight),
             q.w_data.eq(Cat(self.mem_data, tag_d)),
             self.o.valid.eq(q.r_rdy),
-            self.o.payload.grey.eq(q.r_data[:8]),
-            self.o.payload.first.eq(q.r_data[8]),
-            self.o.payload.last.eq(q.r_data[9]),
+            self.o.payload.grey.eq(q.r_data[:gb]),
+            self.o.payload.first.eq(q.r_data[gb]),
+            self.o.payload.last.eq(q.r_data[gb + 1]),
             q.r_en.eq(self.o.ready),
         ]
         m.d.sync += [inflight.eq(issue), tag_d.eq(tag)]

@@ -21,6 +21,7 @@ from rtl.spec.gauss import gauss_spectrum
 from rtl.spec.params import FixedParams
 from rtl.peak_model import peak_model, psr_model
 from rtl.preproc_model import preprocess
+from rtl.stream.grey_model import grey_units
 from sw_ps.float_ref import fft_scaled, filter_from_ab, preprocess_float, psr_float, response_float
 from sw_ps.init import dequantise, init_filter
 from .model import FixedTracker
@@ -69,7 +70,7 @@ def measure(scene, frames=20, params=None):
         cx, cy = trk.pos
         win = trk._window(frame, cx, cy)
         x_q, _ = preprocess(win, p)
-        x_f = preprocess_float(win.astype(np.float64), p)
+        x_f = preprocess_float(grey_units(win, p.grey_bits), p)
         out["pre_max_abs"] = max(out["pre_max_abs"],
                                  float(np.abs(x_q / 2.0 ** p.fft_frac - x_f).max()))
         fr, fi, _ = fft2d(x_q, np.zeros_like(x_q), p)
@@ -91,7 +92,7 @@ def measure(scene, frames=20, params=None):
         # advance the fixed tracker (its own decision), then update float A, B
         res = trk.step(frame)
         win2 = trk._window(frame, res.cx, res.cy)
-        F2 = fft_scaled(preprocess_float(win2.astype(np.float64), p), p)
+        F2 = fft_scaled(preprocess_float(grey_units(win2, p.grey_bits), p), p)
         a_f = (1 - eta) * a_f + eta * g_s * np.conj(F2)
         b_f = (1 - eta) * b_f + eta * np.abs(F2) ** 2
         a_q = _deq(trk.a_re, p.coef_frac) + 1j * _deq(trk.a_im, p.coef_frac)

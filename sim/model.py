@@ -6,7 +6,8 @@ function).
 Per frame, with ``(cx, cy)`` the position the front end took for the frame
 (the tracker's last result, taken up to the line where the big window begins):
 
-1. grey of the window at ``(cx, cy)`` (clamped coordinates, ``rtl/stream``);
+1. grey of the window at ``(cx, cy)`` (clamped coordinates, ``rtl/stream``),
+   ``params.grey_bits`` wide;
 2. preprocessing, 2-D FFT, ``P = F * Hc``, 2-D IFFT;
 3. peak (first maximum in raster order), wrapped displacement, PSR;
 4. with ``track``: new position ``clamp((cx, cy) + d)`` to the frame;
@@ -172,10 +173,11 @@ class FixedTracker:
     # -- initialisation (PS side, then the PL derives Hc) --------------------
 
     def patch(self, frame, cx, cy):
-        """The grey patch the PL hands to the PS."""
+        """The grey patch the PL hands to the PS (``params.grey_bits`` wide:
+        uint8 or uint16)."""
         p = self.params
         rgb = extract_window(frame, cx, cy, p.patch_w, p.patch_h)
-        return grey_model(rgb, self.grey_weights)
+        return grey_model(rgb, self.grey_weights, p.grey_bits)
 
     def load_coefficients(self, a_re, a_im, b):
         """Take A and B as written by the PS; derive Hc."""
@@ -264,7 +266,7 @@ class FixedTracker:
     def _window(self, frame, cx, cy):
         p = self.params
         rgb = extract_window(frame, cx, cy, p.win_w, p.win_h)
-        return grey_model(rgb, self.grey_weights)
+        return grey_model(rgb, self.grey_weights, p.grey_bits)
 
     def _spectrum(self, frame, cx, cy):
         x, st = preprocess(self._window(frame, cx, cy), self.params, self._lut, self._hann)

@@ -139,7 +139,9 @@ def _read_words(port, unpack):
 
 
 def read_patch(params=None):
-    """The captured patch, read from the patch BRAM (uint8 ``(patch_h, patch_w)``)."""
+    """The captured patch, read from the patch BRAM: ``(patch_h, patch_w)`` of
+    ``params.grey.dtype`` (uint8 for 8-bit grey, uint16 for 10-bit; the
+    layout of :func:`rtl.spec.layout.patch_from_words`)."""
     params = _params(params)
     return (yield from _read_words("patch", lambda rd: layout.patch_from_words(rd, params)))
 
@@ -186,7 +188,8 @@ def check_config(params=None):
                           f"no mosse4k at this address")
     cfg = yield RegRead("CONFIG")
     want = dict(log2_win_w=ilog2(params.win_w), log2_win_h=ilog2(params.win_h),
-                fft_width=params.fft_width, coef_width=params.coef_width)
+                fft_width=params.fft_width, coef_width=params.coef_width,
+                grey_bits=params.grey_bits)
     if cfg != want:
         raise DriverError(f"the bitstream's CONFIG {cfg} is not the driver's {want}")
     return cfg

@@ -2,24 +2,36 @@
 """float64 MOSSE reference tracker (Bolme et al.; seed paper section III).
 
 Same structure and conventions as the bit-exact model (``sim/model.py``) but
-in float64 throughout: Rec. 601 grey, log, zero mean and unit variance, 2-D
+in float64 throughout: grey, log, zero mean and unit variance, 2-D
 Hanning window; initialisation per eq. 4 (``sw_ps/init.py``); tracking by the
 correlation peak of a search window at the previous position, with the peak
 index wrapped to a signed displacement; update per eqs. 5-7 with the window
 re-cut at the new position. The window is cut with edge replication, so a box
 at or beyond the frame border never fails.
+
+The grey is the one thing not in float64 by default: ``grey="fixed"`` takes
+the fixed model's integer grey (``rtl.stream.grey_model.grey_model`` at
+``params.grey_bits``, with ``params.grey_weights``), in 8-bit units, so the
+reference differs from the bit-exact model by the arithmetic after the grey
+only; ``grey="exact"`` takes the same weighted sum unrounded
+(``grey_exact``), which shows what the grey's rounding costs.
 """
 
 import numpy as np
 
 from rtl.spec.params import FixedParams
+from rtl.stream.grey_model import check_weights, grey_exact, grey_model, grey_units
 from rtl.stream.window_model import clamp_position, extract_window
 from sw_ps.frames import box_at, box_centre, check_box, check_frame
-from .float_ref import (fft_scaled, filter_from_ab, gauss_spectrum, luma, preprocess_float,
+from .float_ref import (fft_scaled, filter_from_ab, gauss_spectrum, preprocess_float,
                         psr_float, response_float)
-from .init import InitConfig, init_filter
+from .init import InitConfig, init_from_grey
 
-__all__ = ["FloatTracker", "FloatStep"]
+__all__ = ["FloatTracker", "FloatStep", "GREY_MODES"]
+
+#: The grey a :class:`FloatTracker` works on: the fixed model's rounded
+#: integer grey, or the same weighted sum unrounded.
+GREY_MODES = ("fixed", "exact")
 
 
 class FloatStep:
@@ -36,21 +48,32 @@ class FloatTracker:
     Parameters
     ----------
     params : FixedParams
-        Only the structural fields are used (window, sigma, reg, eta).
+        Only the structural fields are used (window, sigma, reg, eta), and
+        ``grey_bits`` and ``grey_weights`` for the grey.
     psr_threshold : float
         Update gate (0 disables it).
     init_config : InitConfig
+    grey : str
+        One of :data:`GREY_MODES`: ``"fixed"`` (default), the bit-exact
+        model's ``grey_bits``-bit grey in 8-bit units; ``"exact"``,
+        ``(wr*R + wg*G + wb*B) / 256`` unrounded.
+    grey_weights : tuple or None
+        The weights; default ``params.grey_weights``.
     """
 
     name = "mosse4k-float"
 
     def __init__(self, params=None, *, psr_threshold=0.0, init_config=None, track=True,
-                 update=True):
+                 update=True, grey="fixed", grey_weights=None):
         self.params = params or FixedParams()
         if not isinstance(self.params, FixedParams):
             raise TypeError(f"params must be FixedParams, got {type(self.params).__name__}")
         if not isinstance(psr_threshold, (int, float)) or psr_threshold < 0:
             raise ValueError(f"psr_threshold={psr_threshold!r} must be a number >= 0")
+        if grey not in GREY_MODES:
+            raise ValueError(f"grey={grey!r} must be one of {GREY_MODES}")
+        self.grey = grey
+        self.grey_weights = check_weights(grey_weights or self.params.grey_weights)
         self.psr_threshold = float(psr_threshold)
         self.init_config = init_config or InitConfig()
         self.track = bool(track)
@@ -61,7 +84,12 @@ class FloatTracker:
         self.last = None
 
     def _grey_window(self, frame, cx, cy, w, h):
-        return luma(extract_window(frame, cx, cy, w, h))
+        """float64 grey in 8-bit units of a window (edge replication)."""
+        rgb = extract_window(frame, cx, cy, w, h)
+        if self.grey == "exact":
+            return grey_exact(rgb, self.grey_weights)
+        gb = self.params.grey_bits
+        return grey_units(grey_model(rgb, self.grey_weights, gb), gb)
 
     def init(self, frame, box):
         check_frame(frame)
@@ -71,11 +99,10 @@ class FloatTracker:
         cx, cy = clamp_position(*box_centre(box), fw, fh)
         self.pos = (cx, cy)
         self.size = (float(box[2]), float(box[3]))
-        # The PS receives integer grey pixels; the float reference keeps
-        # float grey, rounded to the 0..255 grid the patch would carry.
-        patch = np.clip(np.floor(self._grey_window(frame, cx, cy, p.patch_w, p.patch_h) + 0.5),
-                        0, 255).astype(np.uint8)
-        self.a, self.b = init_filter(patch, p, self.init_config)
+        # the patch in the grey of every other window: with "fixed" the one
+        # the PL would hand to the PS
+        patch = self._grey_window(frame, cx, cy, p.patch_w, p.patch_h)
+        self.a, self.b = init_from_grey(patch, p, self.init_config)
         self.hc = filter_from_ab(self.a, self.b, p)
         return self
 

@@ -2,7 +2,12 @@
 """PS-side filter initialisation (eq. 4 of the paper) and fixed-point conversion.
 
 Input: the ``patch_h x patch_w`` grey patch (96x96 for a 64x64 window) that
-the PL captured around the initial position. For ``i = 0 .. n-1``:
+the PL captured around the initial position, ``params.grey_bits`` wide
+(uint8, or uint16 for 10-bit grey). It is taken in 8-bit units
+(``g / 2**(grey_bits - 8)``, :func:`rtl.stream.grey_model.grey_units`), the
+argument of the PL's log LUT, so ``log(1 + g)`` below is the LUT's function
+at every width (without its rounding: the warped samples fall between grey
+levels). For ``i = 0 .. n-1``:
 
 * ``i = 0`` is the patch itself; every other sample is a random affine warp
   (rotation, scale and translation drawn from a seeded generator) about the
@@ -25,9 +30,11 @@ import cv2
 import numpy as np
 
 from rtl.spec.params import FixedParams
+from rtl.stream.grey_model import check_grey, grey_units
 from .float_ref import fft_scaled, gauss_canvas, preprocess_float
 
-__all__ = ["InitConfig", "init_filter", "quantise", "quantise_ab", "dequantise"]
+__all__ = ["InitConfig", "init_filter", "init_from_grey", "quantise", "quantise_ab",
+           "dequantise"]
 
 
 class InitConfig:
@@ -77,23 +84,40 @@ class InitConfig:
         return out
 
 
-def _check_patch(patch, params):
-    if not isinstance(patch, np.ndarray) or patch.dtype != np.uint8:
-        raise TypeError(f"patch must be a uint8 numpy array, got {type(patch).__name__} "
-                        f"{getattr(patch, 'dtype', '')}")
-    if patch.shape != (params.patch_h, params.patch_w):
-        raise ValueError(f"patch shape {patch.shape} is not ({params.patch_h}, {params.patch_w})")
+def _check_shape(patch, params):
+    if np.shape(patch) != (params.patch_h, params.patch_w):
+        raise ValueError(f"patch shape {np.shape(patch)} is not "
+                         f"({params.patch_h}, {params.patch_w})")
 
 
 def init_filter(patch, params=None, config=None):
-    """float64 ``A`` (complex) and ``B`` (real), full plane ``(win_h, win_w)``."""
+    """float64 ``A`` (complex) and ``B`` (real), full plane ``(win_h, win_w)``.
+
+    Parameters
+    ----------
+    patch : numpy.ndarray
+        The patch as the PS reads it: ``params.grey_bits``-bit grey (uint8
+        for 8, uint16 for 10), shape ``(patch_h, patch_w)``.
+    params : FixedParams
+    config : InitConfig
+    """
+    params = params or FixedParams()
+    check_grey(patch, params.grey_bits, "patch")
+    _check_shape(patch, params)
+    return init_from_grey(grey_units(patch, params.grey_bits), params, config)
+
+
+def init_from_grey(grey, params=None, config=None):
+    """:func:`init_filter` on a float64 grey patch in 8-bit units (0..255):
+    the float reference's unrounded grey, or an integer patch already
+    scaled by :func:`rtl.stream.grey_model.grey_units`."""
     params = params or FixedParams()
     config = config or InitConfig()
-    _check_patch(patch, params)
+    _check_shape(grey, params)
     ph, pw = params.patch_h, params.patch_w
     W, H = params.win_w, params.win_h
     oy, ox = (ph - H) // 2, (pw - W) // 2
-    src = patch.astype(np.float64)
+    src = np.asarray(grey, dtype=np.float64)
     canvas = gauss_canvas(params, ph, pw)
     gshift = float(1 << params.gauss_shift)
     a = np.zeros((H, W), dtype=np.complex128)

@@ -69,7 +69,7 @@ class PatchBramModel:
         self.words = {}
 
     def load(self, patch):
-        self.words = {a >> 2: w for a, w in layout.patch_words(patch)}
+        self.words = {a >> 2: w for a, w in layout.patch_words(patch, self.params)}
 
     def read_word(self, index):
         return self.words.get(index, 0)

@@ -57,6 +57,8 @@ CONFIG_FFT_WIDTH_SHIFT = 8
 CONFIG_FFT_WIDTH_MASK = 0x3F << 8
 CONFIG_COEF_WIDTH_SHIFT = 14
 CONFIG_COEF_WIDTH_MASK = 0x7F << 14
+CONFIG_GREY_BITS_SHIFT = 21
+CONFIG_GREY_BITS_MASK = 0x1F << 21
 
 # -- CONTROL (rw) ----------------------------------------------------------------
 CONTROL_OPERATE = 1 << 0
@@ -238,7 +240,7 @@ ACCESS = {
 #: Field names of every register, lowest bit first.
 FIELDS = {
     "ID": ("id",),
-    "CONFIG": ("log2_win_w", "log2_win_h", "fft_width", "coef_width"),
+    "CONFIG": ("log2_win_w", "log2_win_h", "fft_width", "coef_width", "grey_bits"),
     "CONTROL": ("operate", "track", "update", "box_en"),
     "COMMAND": ("capture_patch", "h_from_ps", "soft_reset", "start_at_init"),
     "STATUS": ("busy", "patch_ready", "h_ready", "in_sync", "updated"),

@@ -14,12 +14,13 @@ from rtl.spec.gauss import gauss_quadrant, gauss_spectrum, gauss_table
 from rtl.spec.params import FixedParams
 from rtl.peak_model import displacement, peak_model, psr_model
 from rtl.preproc_model import hann_table, log_lut, preprocess
-from rtl.stream.grey_model import grey_model
+from rtl.stream.grey_model import grey_exact, grey_model, grey_units
 from rtl.stream.window_model import extract_window
 from rtl.update_model import divide_model, update_model
 from sw_ps.float_ref import preprocess_float, psr_float
 
 P = FixedParams()
+P10 = FixedParams(grey_bits=10)
 
 
 def test_grey_weights_rounding_and_saturation():
@@ -84,6 +85,104 @@ def test_preprocess_bad_input():
         preprocess(np.zeros((64, 64)), P)
     with pytest.raises(ValueError, match=r"\(32, 64\)"):
         preprocess(np.zeros((32, 64), np.uint8), P)
+
+
+def test_grey_10bit_rounding_and_saturation():
+    rgb = np.array([[[255, 255, 255], [0, 0, 0], [10, 20, 30], [1, 1, 1]]], dtype=np.uint8)
+    g = grey_model(rgb, P10.grey_weights, 10)
+    assert g.dtype == np.uint16
+    assert list(g[0]) == [1020, 0, (77 * 10 + 150 * 20 + 29 * 30 + 32) >> 6, 4]
+    # weights summing above 256 saturate at 1023, not 255
+    assert grey_model(np.full((1, 1, 3), 255, np.uint8), (255, 255, 255), 10)[0, 0] == 1023
+    assert grey_model(np.full((1, 1, 3), 200, np.uint8), (0, 0, 255), 10)[0, 0] == \
+        (255 * 200 + 32) >> 6
+    with pytest.raises(ValueError, match="grey_bits=9"):
+        grey_model(rgb, P.grey_weights, 9)
+
+
+#: Grey and grey + LUT against float64, measured on 2**20 uniform random RGB
+#: pixels (default weights, which sum to 256): max and RMS error of the grey
+#: in 8-bit units, and of ``LUT[grey] / 2**log_frac`` against
+#: ``ln(1 + exact grey)``. The grey's bound is half its LSB (reached); the
+#: LUT alone adds at most 2**-(log_frac + 1) = 3.1e-5.
+GREY_ERRORS = {8: dict(grey_max=0.5, grey_rms=0.2885, log_max=0.1735, log_rms=0.00346),
+               10: dict(grey_max=0.125, grey_rms=0.0722, log_max=0.0551, log_rms=0.00087)}
+
+
+def grey_and_lut_errors(rgb, p):
+    """The measured errors of the grey and LUT stages (see GREY_ERRORS)."""
+    exact = grey_exact(rgb, p.grey_weights)
+    g = grey_model(rgb, p.grey_weights, p.grey_bits)
+    eg = grey_units(g, p.grey_bits) - exact
+    el = log_lut(p)[g] / float(1 << p.log_frac) - np.log1p(exact)
+    rms = lambda e: float(np.sqrt(np.mean(e ** 2)))
+    return dict(grey_max=float(np.abs(eg).max()), grey_rms=rms(eg),
+                log_max=float(np.abs(el).max()), log_rms=rms(el))
+
+
+@pytest.mark.parametrize("bits", [8, 10])
+def test_grey_and_lut_against_float64(bits, rng):
+    p = FixedParams(grey_bits=bits)
+    got = grey_and_lut_errors(rng.integers(0, 256, (1 << 20, 3), dtype=np.uint8), p)
+    print(f"grey_bits={bits}: " + ", ".join(f"{k} {v:.4g}" for k, v in got.items()))
+    want = GREY_ERRORS[bits]
+    lsb = 0.5 / (1 << p.grey.unit_shift)
+    # half an LSB is the bound of round half up, and a random sample reaches it
+    assert lsb - 1e-9 <= got["grey_max"] <= lsb + 1e-9
+    for k in ("grey_rms", "log_max", "log_rms"):
+        assert got[k] <= 1.5 * want[k], (k, got[k])
+        assert got[k] >= want[k] / 1.5, (k, got[k])
+    lut_alone = log_lut(p) / float(1 << p.log_frac) - np.log1p(
+        np.arange(p.grey.lut_depth) / float(1 << p.grey.unit_shift))
+    assert np.abs(lut_alone).max() <= 2.0 ** -(p.log_frac + 1)
+
+
+def test_10bit_lut_extends_the_8bit_one():
+    lut8, lut10 = log_lut(P), log_lut(P10)
+    assert len(lut8) == 256 and len(lut10) == 1024
+    # g' = g / 4 exactly: every fourth entry is the 8-bit table
+    np.testing.assert_array_equal(lut10[::4], lut8)
+    assert lut10[1023] == round(math.log1p(1023 / 4) * 2 ** P10.log_frac)
+    assert np.all(np.diff(lut10) > 0) and lut10.max() < 1 << P10.log_width
+    assert P10.log_width == P.log_width
+
+
+@pytest.mark.parametrize("p", [P, P10, FixedParams(win_w=1024, win_h=1024, grey_bits=10)],
+                         ids=["64x64-8", "64x64-10", "1024x1024-10"])
+def test_statistics_widths_hold(p):
+    """The widths of docs/fixed_point.md section 3, derived from log_width
+    and the window, hold the largest sums the LUT can give."""
+    from rtl.preproc import Preprocessor
+    d = Preprocessor(p)
+    n, lmax = p.n_pixels, int(log_lut(p).max())
+    assert n * lmax < 1 << d._s1w and n * lmax ** 2 < 1 << d._s2w
+    assert n * n * lmax ** 2 < 1 << d._vw and math.isqrt(n * n * lmax ** 2) < 1 << d._rw
+    if p.n_pixels == 4096:
+        assert (p.log_width, d._s1w, d._s2w) == (17, 29, 46) and n * n * lmax ** 2 < 1 << 58
+
+
+def test_preprocess_10bit_against_float(rng):
+    for _ in range(3):
+        pix = rng.integers(0, 1024, (64, 64)).astype(np.uint16)
+        x, st = preprocess(pix, P10)
+        ref = preprocess_float(grey_units(pix, 10), P10)
+        err = np.abs(x / 2.0 ** P10.fft_frac - ref).max()
+        assert err < 2e-3, err
+        assert not st["overflow"]
+    # a window of 8-bit values times 4 is the 8-bit window, bit for bit
+    pix8 = rng.integers(0, 256, (64, 64)).astype(np.uint8)
+    x8, _ = preprocess(pix8, P)
+    x10, _ = preprocess(pix8.astype(np.uint16) * 4, P10)
+    np.testing.assert_array_equal(x10, x8)
+
+
+def test_preprocess_10bit_bad_input():
+    with pytest.raises(TypeError, match="uint16"):
+        preprocess(np.zeros((64, 64), np.uint8), P10)
+    pix = np.zeros((64, 64), np.uint16)
+    pix[3, 4] = 1024
+    with pytest.raises(ValueError, match="1024, above the 10-bit grey maximum 1023"):
+        preprocess(pix, P10)
 
 
 def test_cmul_expands_half_plane_hermitian(rng):

@@ -349,6 +349,18 @@ def test_tracker_equivalence_scene():
     assert all(updates)
 
 
+def test_tracker_equivalence_10bit_grey(rng):
+    """The kernel starts after the grey and the LUT: a 10-bit grey tracker
+    runs the same on both paths (and differs from the 8-bit one)."""
+    frames, box = random_walk(rng, 11)
+    p = FixedParams(grey_bits=10)
+    tk, updates = run_pair(frames, box, p)
+    assert all(updates)
+    b8 = FixedTracker(kernel=True).init(frames[0], box).b
+    b10 = FixedTracker(p, kernel=True).init(frames[0], box).b
+    assert any(int(x) != int(y) for x, y in zip(b8.flat, b10.flat))
+
+
 def test_tracker_equivalence_random_walk_with_gate_and_saturation(rng):
     frames, box = random_walk(rng, 21)
     # narrow words so that the FFT, F*Hc and the coefficients saturate, and

@@ -89,3 +89,31 @@ def test_check_window_is_the_params_rule():
 def test_psr_scale():
     assert FixedParams().psr_scale == 65536
     assert FixedParams(psr_frac=12).psr_scale == 4096
+
+
+@pytest.mark.parametrize("value", [9, 16, 0, "10", 10.0, True])
+def test_bad_grey_bits(value):
+    with pytest.raises(ValueError, match=f"grey_bits={value!r} must be one of 8, 10"):
+        FixedParams(grey_bits=value)
+
+
+@pytest.mark.parametrize("bits,fmt", [
+    (8, dict(max=255, shift=8, half=128, unit_shift=0, lut_depth=256, bytes=1, dtype="uint8")),
+    (10, dict(max=1023, shift=6, half=32, unit_shift=2, lut_depth=1024, bytes=2,
+              dtype="uint16")),
+])
+def test_grey_format(bits, fmt):
+    g = FixedParams(grey_bits=bits).grey
+    assert g.bits == bits and {k: getattr(g, k) for k in fmt} == fmt
+    # the grey keeps the top grey_bits of the 16 fractional bits of the weighted sum
+    assert g.shift + g.bits == 16 and g.half == 1 << (g.shift - 1)
+    assert (g.max + 1) >> g.unit_shift == 256
+
+
+@pytest.mark.parametrize("bits", [8, 10])
+@pytest.mark.parametrize("log_frac", [4, 9, 14])
+def test_log_width_holds_the_lut(bits, log_frac):
+    """``log_width`` is exactly the width of the largest LUT entry."""
+    from rtl.preproc_model import log_lut
+    p = FixedParams(grey_bits=bits, log_frac=log_frac)
+    assert int(log_lut(p).max()).bit_length() == p.log_width

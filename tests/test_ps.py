@@ -134,3 +134,79 @@ def test_bram_bus_rejects_bad_accesses():
         c.write32(layout.coef_aperture(P), 0)
     with pytest.raises(ValueError, match="32-bit word"):
         c.write32(0, 1 << 32)
+
+
+P10 = FixedParams(grey_bits=10)
+
+
+@pytest.mark.parametrize("p", [P, P10, FixedParams(win_w=16, win_h=8, psr_exclude=5, grey_bits=10)],
+                         ids=["64-8bit", "64-10bit", "16x8-10bit"])
+def test_patch_layout_round_trip(p, rng):
+    g = p.grey
+    patch = rng.integers(0, g.max + 1, (p.patch_h, p.patch_w)).astype(g.dtype)
+    words = layout.patch_words(patch, p)
+    n = p.patch_w * p.patch_h
+    assert len(words) == layout.patch_word_count(p) == -(-n * g.bytes // 4)
+    assert [a for a, _ in words] == list(range(0, 4 * len(words), 4))
+    assert 4 * len(words) <= layout.patch_aperture(p) < 8 * len(words)
+    mem = dict(words)
+    back = layout.patch_from_words(mem.__getitem__, p)
+    assert back.dtype == np.dtype(g.dtype)
+    np.testing.assert_array_equal(back, patch)
+    # pixel k sits at byte g.bytes * k, little endian
+    k = 5
+    a, off = divmod(g.bytes * k, 4)
+    assert (mem[4 * a] >> (8 * off)) & ((1 << (8 * g.bytes)) - 1) == patch.flat[k]
+    # without params the dtype says the layout
+    assert layout.patch_words(patch) == words
+
+
+def test_patch_layout_sizes_and_checks():
+    assert layout.patch_pixels_per_word(P) == 4 and layout.patch_pixels_per_word(P10) == 2
+    assert layout.patch_word_count(P) == 96 * 96 // 4
+    assert layout.patch_word_count(P10) == 96 * 96 // 2
+    assert layout.patch_aperture(P) == 16 * 1024 and layout.patch_aperture(P10) == 32 * 1024
+    patch = np.zeros((96, 96), np.uint16)
+    with pytest.raises(TypeError, match="uint16 is not the uint8 of grey_bits=8"):
+        layout.patch_words(patch, P)
+    patch[1, 2] = 1024
+    with pytest.raises(ValueError, match="1024, above the grey maximum 1023"):
+        layout.patch_words(patch, P10)
+    with pytest.raises(ValueError, match=r"\(96, 95\)"):
+        layout.patch_words(patch[:, :95], P10)
+    with pytest.raises(TypeError, match="uint8 or uint16"):
+        layout.patch_words(patch.astype(np.int32))
+
+
+def test_init_10bit_patch(rng):
+    """A 10-bit patch is taken in 8-bit units: four times an 8-bit patch
+    gives the 8-bit filter exactly; in-between values change it."""
+    patch = textured_patch(rng)
+    cfg = InitConfig(n_samples=4)
+    a8, b8 = init_filter(patch, P, cfg)
+    a10, b10 = init_filter(patch.astype(np.uint16) * 4, P10, cfg)
+    np.testing.assert_array_equal(a10, a8)
+    np.testing.assert_array_equal(b10, b8)
+    fine = patch.astype(np.uint16) * 4 + rng.integers(0, 4, patch.shape).astype(np.uint16)
+    a, _ = init_filter(fine, P10, cfg)
+    assert not np.array_equal(a, a8)
+    with pytest.raises(TypeError, match="uint16"):
+        init_filter(patch, P10)
+    with pytest.raises(ValueError, match="above the 10-bit grey maximum"):
+        init_filter(np.full((96, 96), 1024, np.uint16), P10)
+
+
+def test_driver_round_trip_10bit(rng):
+    patch = (textured_patch(rng).astype(np.uint16) * 4
+             + rng.integers(0, 4, (96, 96)).astype(np.uint16))
+    pmem = PatchBramModel(P10)
+    pmem.load(patch)
+    drv = PsDriver(BramBus(pmem, layout.patch_aperture(P10)),
+                   BramBus(CoefBramModel(P10), layout.coef_aperture(P10)), P10,
+                   InitConfig(n_samples=2))
+    got = drv.read_patch()
+    assert got.dtype == np.uint16
+    np.testing.assert_array_equal(got, patch)
+    ar, ai, bq = drv.initialise()
+    want = drv.compute(patch)
+    assert all(int(x) == int(y) for x, y in zip(ar.flat, want[0].flat))

@@ -162,6 +162,21 @@ def test_missing_interrupt_and_wrong_id_raise():
     assert ModelRunner({}, ctrl=pl).run(driver.check_config(P)) == config_constants()["CONFIG"]
 
 
+def test_check_config_names_a_grey_width_mismatch():
+    """A bitstream elaborated for 10-bit grey packs the patch 2 pixels a word:
+    a driver built for 8 bits must refuse it, not misread the patch."""
+    bitstream = RegFileModel(AxiLiteRegs(constants=config_constants(FixedParams(grey_bits=10))))
+
+    class Bus:
+        def read32(self, addr):
+            return bitstream.read(addr)[1]
+
+    with pytest.raises(DriverError, match=r"'grey_bits': 10.*'grey_bits': 8"):
+        ModelRunner({}, ctrl=Bus()).run(driver.check_config(P))
+    assert ModelRunner({}, ctrl=Bus()).run(driver.check_config(FixedParams(grey_bits=10))) \
+        == config_constants(FixedParams(grey_bits=10))["CONFIG"]
+
+
 def test_ops_are_validated():
     with pytest.raises(ValueError, match="no register 'NOPE'"):
         RegRead("NOPE")

@@ -92,3 +92,28 @@ def test_non_square_window_runs(rng):
         t = cls(p, init_config=FAST).init(frame, (100, 80, 40, 30))
         r = t.step(frame)
         assert (r.cx, r.cy) == (120, 95)
+
+
+@pytest.mark.parametrize("grey_bits", [8, 10])
+def test_float_grey_modes(grey_bits, rng):
+    """``grey="fixed"``: the bit-exact model's grey in 8-bit units;
+    ``grey="exact"``: the same weighted sum unrounded."""
+    from rtl.stream.grey_model import grey_exact, grey_model
+    from rtl.stream.window_model import extract_window
+    p = FixedParams(grey_bits=grey_bits)
+    frame = scene(rng)
+    fixed, exact = FloatTracker(p), FloatTracker(p, grey="exact")
+    rgb = extract_window(frame, 70, 50, p.win_w, p.win_h)
+    g = fixed._grey_window(frame, 70, 50, p.win_w, p.win_h)
+    np.testing.assert_array_equal(g * (1 << (grey_bits - 8)),
+                                  grey_model(rgb, p.grey_weights, grey_bits))
+    e = exact._grey_window(frame, 70, 50, p.win_w, p.win_h)
+    np.testing.assert_array_equal(e, grey_exact(rgb, p.grey_weights))
+    assert 0 < np.abs(g - e).max() <= 0.5 / (1 << (grey_bits - 8))
+    with pytest.raises(ValueError, match="grey='luma'"):
+        FloatTracker(grey="luma")
+    # both track the static scene
+    for t in (fixed, exact):
+        t.init_config = FAST
+        t.init(frame, (60, 40, 30, 30))
+        assert (t.step(frame).cx, t.step(frame).cy) == (75, 55)

@@ -16,20 +16,31 @@ it correctly.
 
 Patch BRAM ("PATCH TO PS")
 --------------------------
-The ``patch_h x patch_w`` grey patch, row-major, one byte a pixel, four
-pixels a 32-bit word: pixel ``(x, y)`` is byte ``y * patch_w + x`` (byte 0 of a
-word in bits [7:0]). Read-only from the PS.
+The ``patch_h x patch_w`` grey patch, row-major, pixel ``k = y * patch_w + x``
+in ``B = params.grey.bytes`` little-endian bytes at byte address ``B * k``:
+
+* 8-bit grey: one byte a pixel, four pixels a 32-bit word (pixel ``4i`` in
+  bits [7:0] of word ``i``);
+* 10-bit grey: a 16-bit little-endian half a pixel (bits 15:10 zero), two
+  pixels a word (pixel ``2i`` in bits [15:0] of word ``i``), so the PS reads
+  the patch as a ``uint16_t`` array with no unpacking.
+
+Read-only from the PS. :func:`patch_word_count` and :func:`patch_aperture`
+derive the size from the parameters.
 """
 
 import numpy as np
 
 __all__ = ["PART_A_RE", "PART_A_IM", "PART_B", "PART_H_RE", "PART_H_IM", "WRITABLE_PARTS",
            "coef_address", "coef_aperture", "coef_words", "coef_from_words", "patch_aperture",
-           "patch_words", "patch_from_words", "ENTRY_BYTES"]
+           "patch_pixels_per_word", "patch_word_count", "patch_words", "patch_from_words",
+           "ENTRY_BYTES", "WORD_BYTES"]
 
 PART_A_RE, PART_A_IM, PART_B, PART_H_RE, PART_H_IM = 0, 1, 2, 4, 5
 WRITABLE_PARTS = (PART_A_RE, PART_A_IM, PART_B)
 ENTRY_BYTES = 64
+#: Bytes of a BRAM word (both PS ports are 32-bit).
+WORD_BYTES = 4
 _MASK32 = (1 << 32) - 1
 
 
@@ -56,8 +67,20 @@ def coef_aperture(params):
     return _pow2_at_least(params.n_coef * ENTRY_BYTES)
 
 
+def patch_pixels_per_word(params):
+    """Patch pixels in a 32-bit word: 4 for 8-bit grey, 2 for 10-bit."""
+    return WORD_BYTES // params.grey.bytes
+
+
+def patch_word_count(params):
+    """32-bit words the patch fills."""
+    ppw = patch_pixels_per_word(params)
+    return (params.patch_w * params.patch_h + ppw - 1) // ppw
+
+
 def patch_aperture(params):
-    return _pow2_at_least(params.patch_w * params.patch_h)
+    """Size in bytes of the patch BRAM's address range (a power of two)."""
+    return _pow2_at_least(WORD_BYTES * patch_word_count(params))
 
 
 def _split64(v):
@@ -105,18 +128,52 @@ def coef_from_words(read32, params, parts=(PART_A_RE, PART_A_IM, PART_B, PART_H_
     return out
 
 
-def patch_words(patch):
-    """``[(byte_address, word), ...]`` holding a patch (the PL's side)."""
-    flat = np.asarray(patch, dtype=np.uint8).reshape(-1)
-    pad = (-flat.size) % 4
-    flat = np.concatenate([flat, np.zeros(pad, dtype=np.uint8)])
+def _pixel_dtype(nbytes):
+    """The little-endian numpy dtype of a patch pixel of ``nbytes``."""
+    return np.dtype(f"<u{nbytes}")
+
+
+def patch_words(patch, params=None):
+    """``[(byte_address, word), ...]`` holding a patch (the PL's side).
+
+    Parameters
+    ----------
+    patch : numpy.ndarray
+        The grey patch: uint8 (8-bit grey, four pixels a word) or uint16
+        (10-bit grey, two a word).
+    params : FixedParams or None
+        When given, the patch must be of its grey dtype, hold no value above
+        its grey maximum and have its ``(patch_h, patch_w)`` shape
+        (``TypeError`` / ``ValueError``); without, the layout follows the
+        dtype.
+    """
+    if not isinstance(patch, np.ndarray) or patch.dtype not in (np.uint8, np.uint16):
+        raise TypeError(f"patch must be a uint8 or uint16 numpy array, got "
+                        f"{type(patch).__name__} {getattr(patch, 'dtype', '')}")
+    if params is not None:
+        g = params.grey
+        if patch.dtype != np.dtype(g.dtype):
+            raise TypeError(f"patch dtype {patch.dtype} is not the {g.dtype} of "
+                            f"grey_bits={g.bits}")
+        if patch.shape != (params.patch_h, params.patch_w):
+            raise ValueError(f"patch shape {patch.shape} is not "
+                             f"({params.patch_h}, {params.patch_w})")
+        if patch.size and int(patch.max()) > g.max:
+            raise ValueError(f"patch holds {int(patch.max())}, above the grey maximum {g.max}")
+    nbytes = patch.dtype.itemsize
+    flat = patch.reshape(-1).astype(_pixel_dtype(nbytes))
+    pad = (-flat.size) % (WORD_BYTES // nbytes)
+    flat = np.concatenate([flat, np.zeros(pad, dtype=flat.dtype)])
     words = flat.view("<u4")
-    return [(4 * i, int(w)) for i, w in enumerate(words)]
+    return [(WORD_BYTES * i, int(w)) for i, w in enumerate(words)]
 
 
 def patch_from_words(read32, params):
-    """Read the patch through ``read32``; returns uint8 (patch_h, patch_w)."""
+    """Read the patch through ``read32``; returns ``(patch_h, patch_w)`` of
+    the grey dtype (uint8 for 8-bit grey, uint16 for 10-bit)."""
+    g = params.grey
     n = params.patch_w * params.patch_h
-    nwords = (n + 3) // 4
-    words = np.array([read32(4 * i) & _MASK32 for i in range(nwords)], dtype="<u4")
-    return words.view(np.uint8)[:n].reshape(params.patch_h, params.patch_w).copy()
+    words = np.array([read32(WORD_BYTES * i) & _MASK32 for i in range(patch_word_count(params))],
+                     dtype="<u4")
+    pix = words.view(_pixel_dtype(g.bytes))[:n]
+    return pix.astype(g.dtype).reshape(params.patch_h, params.patch_w)

@@ -9,11 +9,14 @@ the fields with their meaning; the defaults follow the paper (32-bit FFT data,
 
 import dataclasses
 import math
+from collections import namedtuple
 from dataclasses import dataclass
 
 from .fixed import ROUNDING_MODES
 
 __all__ = ["FixedParams", "is_pow2", "ilog2", "check_window", "check_frame_limits",
+           "check_grey_bits", "grey_format", "GreyFormat", "GREY_BITS", "GREY_WEIGHT_BITS",
+           "CHANNEL_BITS",
            "MIN_WINDOW", "MAX_WINDOW",
            "MAX_FRAME_WIDTH", "MAX_FRAME_HEIGHT", "X_WIDTH", "Y_WIDTH", "COORD_WIDTH",
            "BOX_SIZE_WIDTH"]
@@ -41,6 +44,50 @@ Y_WIDTH = MAX_FRAME_HEIGHT.bit_length()
 COORD_WIDTH = max(X_WIDTH, Y_WIDTH) + 2
 #: Width and height of the drawn box (``BOX_SIZE``): up to 4095 pixels.
 BOX_SIZE_WIDTH = 12
+
+
+#: The grey widths the datapath can be elaborated for (``FixedParams.grey_bits``).
+GREY_BITS = (8, 10)
+#: The grey weights are unsigned, in units of ``2**-GREY_WEIGHT_BITS``.
+GREY_WEIGHT_BITS = 8
+#: Width of an RGB channel of the video.
+CHANNEL_BITS = 8
+
+#: Everything that follows from a grey width (:func:`grey_format`).
+GreyFormat = namedtuple("GreyFormat", "bits max shift half unit_shift lut_depth bytes dtype")
+
+
+def check_grey_bits(v, name="grey_bits"):
+    """Raise ``ValueError`` unless ``v`` is one of :data:`GREY_BITS`."""
+    if not isinstance(v, int) or isinstance(v, bool) or v not in GREY_BITS:
+        raise ValueError(f"{name}={v!r} must be one of {', '.join(map(str, GREY_BITS))}")
+    return v
+
+
+def grey_format(bits):
+    """The derived values of a grey width ``bits`` (one of :data:`GREY_BITS`).
+
+    The weighted sum ``s = wr*R + wg*G + wb*B`` of 8-bit channels and 8-bit
+    weights in 1/256 is 16 bits wide until it saturates (``s / 256`` is the
+    exact grey in 8-bit units); the grey keeps its top ``bits`` bits,
+    ``min(max, (s + half) >> shift)``.
+
+    Returns
+    -------
+    GreyFormat
+        ``bits``; ``max`` (``2**bits - 1``, the saturated grey); ``shift``
+        (``16 - bits``) and ``half`` (``2**(shift - 1)``, round half up);
+        ``unit_shift`` (``bits - 8``: one 8-bit grey step is
+        ``2**unit_shift`` steps, the unit the log LUT works in); ``lut_depth``
+        (``2**bits`` entries); ``bytes`` (1 or 2, a pixel in memory and in the
+        PS patch) and the numpy ``dtype`` name of a grey array.
+    """
+    check_grey_bits(bits)
+    shift = GREY_WEIGHT_BITS + CHANNEL_BITS - bits
+    nbytes = (bits + 7) // 8
+    return GreyFormat(bits=bits, max=(1 << bits) - 1, shift=shift, half=1 << (shift - 1),
+                      unit_shift=bits - CHANNEL_BITS, lut_depth=1 << bits, bytes=nbytes,
+                      dtype=f"uint{8 * nbytes}")
 
 
 def is_pow2(n):
@@ -89,8 +136,15 @@ class FixedParams:
         Default integer weights (R, G, B) of the grey conversion, in 1/256.
         The RTL holds them in ``GREY_WEIGHTS``; this is its reset value
         (:func:`rtl.spec.regmap.registers`).
+    grey_bits : int
+        Width of the grey pixel, 8 or 10 (:data:`GREY_BITS`): the front end's
+        conversion, the big-window buffer, the log LUT's address
+        (``2**grey_bits`` entries) and the PS patch. :attr:`grey` holds the
+        derived values (:func:`grey_format`).
     log_frac : int
-        Fractional bits of the log LUT output ``round(ln(1+g) * 2**log_frac)``.
+        Fractional bits of the log LUT output ``round(ln(1+g') * 2**log_frac)``,
+        ``g'`` the grey in 8-bit units (``g / 2**(grey_bits - 8)``), so that
+        the LUT's output range does not depend on ``grey_bits``.
     hann_bits : int
         The Hanning ROM holds ``round(w * 2**hann_bits)``, unsigned.
     inv_frac : int
@@ -134,6 +188,7 @@ class FixedParams:
     win_w: int = 64
     win_h: int = 64
     grey_weights: tuple = (77, 150, 29)
+    grey_bits: int = 8
     log_frac: int = 14
     hann_bits: int = 18
     inv_frac: int = 36
@@ -163,6 +218,7 @@ class FixedParams:
         if (not isinstance(w, tuple) or len(w) != 3
                 or not all(isinstance(x, int) and 0 <= x <= 255 for x in w)):
             raise ValueError(f"grey_weights={w!r} must be a tuple of three ints in 0..255")
+        check_grey_bits(self.grey_bits)
         ints = dict(log_frac=(4, 14), hann_bits=(8, 18), inv_frac=(8, 40),
                     fft_width=(12, 32), twiddle_width=(8, 30), coef_width=(32, 64),
                     coef_frac=(16, 63), h_width=(32, 64), h_frac=(8, 62),
@@ -292,5 +348,15 @@ class FixedParams:
         return int(round(self.reg * (1 << self.coef_frac)))
 
     @property
+    def grey(self):
+        """The derived values of ``grey_bits`` (:func:`grey_format`)."""
+        return grey_format(self.grey_bits)
+
+    @property
     def log_width(self):
-        return int(math.ceil(math.log2(math.log(256.0) * (1 << self.log_frac) + 1)))
+        """Unsigned width of a log LUT entry: the largest is
+        ``ln(1 + grey.max / 2**grey.unit_shift) * 2**log_frac`` (``ln 256`` for
+        8 bits, ``ln 256.75`` for 10: 17 bits at ``log_frac = 14`` both)."""
+        g = self.grey
+        top = math.log1p(g.max / (1 << g.unit_shift))
+        return int(math.ceil(math.log2(top * (1 << self.log_frac) + 1)))

@@ -135,6 +135,7 @@ def _map(psr_q, peak_q, grey):
             F("log2_win_h", 4, 4, 0, "log2 of the window height"),
             F("fft_width", 8, 6, 0, "FFT data width in bits"),
             F("coef_width", 14, 7, 0, "coefficient width in bits"),
+            F("grey_bits", 21, 5, 0, "grey width in bits (the patch BRAM's pixel format)"),
         ), "Elaboration parameters (read back by the PS driver to check it matches)."),
         Register("CONTROL", 0x008, "rw", (
             F("operate", 0, 1, 0, "run the tracker on every frame"),

@@ -24,7 +24,8 @@ import numpy as np
 from .window_model import window_index
 
 __all__ = ["PPC", "pack_pixel", "unpack_pixel", "frame_to_beats", "beats_to_frame",
-           "box_mask", "draw_box", "big_window_pixels", "read_back_window", "BIG_DTYPE"]
+           "box_mask", "draw_box", "big_window_pixels", "read_back_window", "BIG_DTYPE",
+           "big_dtype"]
 
 #: Pixels per clock (per beat) of the video stream.
 PPC = 4
@@ -32,8 +33,16 @@ _BEAT_BYTES = 3 * PPC
 #: Channel index (R=0, G=1, B=2) of each byte of a pixel, lowest byte first.
 _UG934_ORDER = [1, 2, 0]
 
-#: One captured big-window pixel, in stream order.
-BIG_DTYPE = np.dtype([("row", np.int32), ("col", np.int32), ("grey", np.uint8), ("in_win", np.bool_)])
+
+def big_dtype(grey_dtype=np.uint8):
+    """One captured big-window pixel, in stream order, its grey of
+    ``grey_dtype`` (uint8 for 8-bit grey, uint16 for 10-bit)."""
+    return np.dtype([("row", np.int32), ("col", np.int32), ("grey", grey_dtype),
+                     ("in_win", np.bool_)])
+
+
+#: A captured pixel of 8-bit grey (:func:`big_dtype`).
+BIG_DTYPE = big_dtype()
 
 
 def _check_frame(frame):
@@ -159,10 +168,10 @@ def big_window_pixels(grey_frame, pos_x, pos_y, win_w, win_h):
 
     Returns
     -------
-    ndarray of BIG_DTYPE
+    ndarray of ``big_dtype(grey_frame.dtype)``
         Fields ``row``, ``col`` (coordinates inside the big window), ``grey``
-        and ``in_win`` (inside the ``win_w x win_h`` tracking window at the
-        same centre).
+        (of the frame's dtype) and ``in_win`` (inside the ``win_w x win_h``
+        tracking window at the same centre).
     """
     if not isinstance(grey_frame, np.ndarray) or grey_frame.ndim != 2:
         raise ValueError("grey_frame must be a 2-D array")
@@ -170,7 +179,7 @@ def big_window_pixels(grey_frame, pos_x, pos_y, win_w, win_h):
     ys, xs, yr, xr = _big_geometry(pos_x, pos_y, win_w, win_h, fw, fh)
     rows = np.flatnonzero(ys == yr)   # clamping left them alone: inside the frame
     cols = np.flatnonzero(xs == xr)
-    out = np.zeros(len(rows) * len(cols), dtype=BIG_DTYPE)
+    out = np.zeros(len(rows) * len(cols), dtype=big_dtype(grey_frame.dtype))
     if out.size == 0:
         return out
     rr, cc = np.meshgrid(rows, cols, indexing="ij")
@@ -190,14 +199,14 @@ def read_back_window(captured, pos_x, pos_y, big_pos_x, big_pos_y, win_w, win_h,
 
     Parameters
     ----------
-    captured : ndarray of BIG_DTYPE
+    captured : ndarray of :func:`big_dtype`
         The capture of the big window centred at ``(big_pos_x, big_pos_y)``.
     fw, fh : int
         Frame size.
 
     Returns
     -------
-    ndarray of uint8, shape (win_h, win_w)
+    ndarray of the capture's grey dtype, shape (win_h, win_w)
         Equal to ``window_model.extract_window(grey_frame, pos_x, pos_y, win_w,
         win_h)`` whenever every clamped coordinate falls inside the capture,
         which holds for any centre within ``win/2`` of the capture's centre
@@ -212,7 +221,7 @@ def read_back_window(captured, pos_x, pos_y, big_pos_x, big_pos_y, win_w, win_h,
     store = {(int(r), int(c)): int(g) for r, c, g in zip(captured["row"], captured["col"],
                                                            captured["grey"])}
     ys, xs = window_index(pos_x, pos_y, win_w, win_h, fw, fh)
-    out = np.zeros((win_h, win_w), dtype=np.uint8)
+    out = np.zeros((win_h, win_w), dtype=captured["grey"].dtype)
     for j, y in enumerate(ys):
         for i, x in enumerate(xs):
             key = (int(y) - by0, int(x) - bx0)

@@ -40,8 +40,9 @@ from amaranth.lib import data, fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from ..interfaces import VideoStreamSignature
-from ..spec.params import (BOX_SIZE_WIDTH, BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH, X_WIDTH,
-                           Y_WIDTH, check_frame_limits, check_window)
+from ..spec.params import (BOX_SIZE_WIDTH, BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH, GREY_WEIGHT_BITS,
+                           X_WIDTH, Y_WIDTH, FixedParams, check_frame_limits, check_window,
+                           grey_format)
 from ..spec.regmap import ERROR_COUNTER_WIDTH, FRAMING_ERRORS
 from .box import BoxOverlay
 from .framing import FrameTracker
@@ -72,6 +73,8 @@ class VideoFrontEnd(wiring.Component):
     win_w, win_h : int
         Tracking window, powers of two from 8 to 1024; the big window is
         ``2*win_w x 2*win_h``.
+    grey_bits : int
+        Width of the captured grey, 8 or 10 (``FixedParams.grey_bits``).
 
     Every column, row and size port is as wide as the largest frame the
     front end can be elaborated for needs (``X_WIDTH``, ``Y_WIDTH`` and
@@ -99,7 +102,7 @@ class VideoFrontEnd(wiring.Component):
     soft_reset : In(1)
         Reset the capture state this clock (the big stream restarts clean,
         the consumer is reset with it); the video is not affected.
-    big : Out(stream.Signature(big_layout(win_w, win_h)))
+    big : Out(stream.Signature(big_layout(win_w, win_h, grey_bits)))
         In-frame pixels of the big window, one a clock, raster order.
     frame_w : Out(X_WIDTH), frame_h : Out(Y_WIDTH), frame_count : Out(32)
     sof, eof, big_done, big_abort, in_sync : Out(1)
@@ -108,7 +111,8 @@ class VideoFrontEnd(wiring.Component):
         cleared by ``clear_errors``.
     """
 
-    def __init__(self, max_width=BUILD_MAX_WIDTH, max_height=BUILD_MAX_HEIGHT, win_w=64, win_h=64):
+    def __init__(self, max_width=BUILD_MAX_WIDTH, max_height=BUILD_MAX_HEIGHT, win_w=64, win_h=64,
+                 grey_bits=FixedParams.grey_bits):
         check_frame_limits(max_width, max_height, PPC)
         for name, v in (("win_w", win_w), ("win_h", win_h)):
             if not isinstance(v, int) or isinstance(v, bool):
@@ -116,16 +120,18 @@ class VideoFrontEnd(wiring.Component):
             check_window(name, v)
         self._max_w, self._max_h = max_width, max_height
         self._w, self._h = win_w, win_h
+        self._grey_bits = grey_format(grey_bits).bits
+        wb = GREY_WEIGHT_BITS
         super().__init__({
             "s_axis_video": In(VideoStreamSignature(24 * PPC)),
             "m_axis_video": Out(VideoStreamSignature(24 * PPC)),
-            "grey_wr": In(8), "grey_wg": In(8), "grey_wb": In(8),
+            "grey_wr": In(wb), "grey_wg": In(wb), "grey_wb": In(wb),
             "pos_x": In(X_WIDTH), "pos_y": In(Y_WIDTH), "capture": In(1),
             "box_en": In(1), "box_x": In(X_WIDTH), "box_y": In(Y_WIDTH),
             "box_w": In(BOX_SIZE_WIDTH), "box_h": In(BOX_SIZE_WIDTH),
             "box_thick": In(2), "box_colour": In(24),
             "clear_errors": In(1), "soft_reset": In(1),
-            "big": Out(stream.Signature(big_layout(win_w, win_h))),
+            "big": Out(stream.Signature(big_layout(win_w, win_h, grey_bits))),
             "frame_w": Out(X_WIDTH), "frame_h": Out(Y_WIDTH), "frame_count": Out(32),
             "sof": Out(1), "eof": Out(1), "big_done": Out(1), "big_abort": Out(1),
             "in_sync": Out(1),
@@ -147,6 +153,10 @@ class VideoFrontEnd(wiring.Component):
     @property
     def win_h(self):
         return self._h
+
+    @property
+    def grey_bits(self):
+        return self._grey_bits
 
     @property
     def latency(self):
@@ -187,11 +197,11 @@ class VideoFrontEnd(wiring.Component):
         xb_w, y_w = len(tr.xb), len(tr.y)
         m.submodules.select = sel = WindowSelect(w, h, xb_width=xb_w, y_width=y_w)
         m.submodules.box = box = BoxOverlay(xb_width=xb_w, y_width=y_w)
-        m.submodules.grey = grey = GreyLanes(PPC)
+        m.submodules.grey = grey = GreyLanes(PPC, self._grey_bits)
         m.submodules.skid = skid = SkidBuffer(98)
-        elay = entry_layout(w, h, PPC)
+        elay = entry_layout(w, h, PPC, self._grey_bits)
         fq = fifo.SyncFIFOBuffered(width=elay.size, depth=self.fifo_depth)
-        ser = PixelSerializer(w, h, lanes=PPC)
+        ser = PixelSerializer(w, h, lanes=PPC, grey_bits=self._grey_bits)
         # the big stream's queue and converter hold nothing but capture state
         m.submodules.fifo = ResetInserter({"sync": self.soft_reset})(fq)
         m.submodules.ser = ResetInserter({"sync": self.soft_reset})(ser)
@@ -211,7 +221,8 @@ class VideoFrontEnd(wiring.Component):
 
         # -- controls latched for the frame; stage A sees them one clock
         #    after the start of frame is accepted, together with that beat --
-        wr, wg, wb = Signal(8), Signal(8), Signal(8)
+        wb_ = GREY_WEIGHT_BITS
+        wr, wg, wb = Signal(wb_), Signal(wb_), Signal(wb_)
         with m.If(latch):
             m.d.sync += [wr.eq(s.grey_wr), wg.eq(s.grey_wg), wb.eq(s.grey_wb)]
         m.d.comb += [box.latch.eq(latch)] + [

@@ -17,7 +17,7 @@ what the front end computes, only when.
 
 import numpy as np
 
-from ..spec.params import BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH, FixedParams
+from ..spec.params import BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH, FixedParams, check_grey_bits
 from ..spec.regmap import ERROR_COUNTER_WIDTH, FRAMING_ERRORS
 from .box_model import PPC, frame_to_beats, pack_pixel, unpack_pixel
 from .grey_model import grey_model
@@ -76,7 +76,7 @@ class FrontEndModel:
 
     Parameters
     ----------
-    max_width, max_height, win_w, win_h : int
+    max_width, max_height, win_w, win_h, grey_bits : int
         As :class:`rtl.stream.frontend.VideoFrontEnd`.
 
     Attributes
@@ -104,7 +104,9 @@ class FrontEndModel:
     in_sync : bool
     """
 
-    def __init__(self, max_width=BUILD_MAX_WIDTH, max_height=BUILD_MAX_HEIGHT, win_w=64, win_h=64):
+    def __init__(self, max_width=BUILD_MAX_WIDTH, max_height=BUILD_MAX_HEIGHT, win_w=64, win_h=64,
+                 grey_bits=FixedParams.grey_bits):
+        self.grey_bits = check_grey_bits(grey_bits)
         self.max_wb = max_width // PPC
         self.max_height = max_height
         self.win_w, self.win_h = win_w, win_h
@@ -253,7 +255,8 @@ class FrontEndModel:
         else:
             sel = [False] * PPC
         if any(sel):
-            grey = grey_model(np.array(pix, dtype=np.uint8), (c["grey_wr"], c["grey_wg"], c["grey_wb"]))
+            weights = (c["grey_wr"], c["grey_wg"], c["grey_wb"])
+            grey = grey_model(np.array(pix, dtype=np.uint8), weights, self.grey_bits)
             eol = tlast or lanes[-1] >= c["pos_x"] + w - 1
             final = eol and (y == c["pos_y"] + h - 1 or last_line)
             maybe = eol and not final and not self.h_known

@@ -24,15 +24,17 @@ from amaranth import Module, Mux, Signal, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from ..spec.params import check_window, is_pow2
+from ..spec.params import FixedParams, check_window, grey_format, is_pow2
 
 __all__ = ["PixelSerializer", "entry_layout", "big_layout"]
 
+_GREY_BITS = FixedParams.grey_bits
 
-def big_layout(win_w, win_h):
-    """Payload of the big-window pixel stream."""
+
+def big_layout(win_w, win_h, grey_bits=_GREY_BITS):
+    """Payload of the big-window pixel stream (``grey`` is ``grey_bits`` wide)."""
     return data.StructLayout({
-        "grey": 8,
+        "grey": grey_format(grey_bits).bits,
         "col": range(2 * win_w),
         "row": range(2 * win_h),
         "in_win": 1,
@@ -41,15 +43,16 @@ def big_layout(win_w, win_h):
     })
 
 
-def entry_layout(win_w, win_h, lanes=4):
-    """One FIFO entry: the selected pixels of a beat and the framing flags.
+def entry_layout(win_w, win_h, lanes=4, grey_bits=_GREY_BITS):
+    """One FIFO entry: the selected pixels of a beat (``grey_bits`` each) and
+    the framing flags.
 
     ``col`` is the big-window column of lane 0 modulo ``2 * win_w`` (lane
     ``p`` is at ``col + p``); ``mask`` selects the lanes to emit, ``win``
     flags those inside the tracking window.
     """
     return data.StructLayout({
-        "grey": data.ArrayLayout(unsigned(8), lanes),
+        "grey": data.ArrayLayout(unsigned(grey_format(grey_bits).bits), lanes),
         "mask": lanes,
         "win": lanes,
         "col": range(2 * win_w),
@@ -71,12 +74,14 @@ class PixelSerializer(wiring.Component):
         Tracking window (powers of two from 8 to 1024).
     lanes : int
         Lanes per entry (power of two up to 8).
+    grey_bits : int
+        Grey width, 8 or 10 (``FixedParams.grey_bits``).
 
     Attributes
     ----------
-    i : In(stream.Signature(entry_layout(win_w, win_h, lanes)))
+    i : In(stream.Signature(entry_layout(win_w, win_h, lanes, grey_bits)))
         Entries, typically straight from a FIFO.
-    o : Out(stream.Signature(big_layout(win_w, win_h)))
+    o : Out(stream.Signature(big_layout(win_w, win_h, grey_bits)))
         Registered pixel stream.
     done : Out(1)
         Registered pulse, the clock after a pixel with ``last`` was taken.
@@ -88,15 +93,16 @@ class PixelSerializer(wiring.Component):
     #: Clocks from an entry offered on ``i`` (converter idle) to its first pixel on ``o``.
     LATENCY = 2
 
-    def __init__(self, win_w=64, win_h=64, *, lanes=4):
+    def __init__(self, win_w=64, win_h=64, *, lanes=4, grey_bits=_GREY_BITS):
         check_window("win_w", win_w)
         check_window("win_h", win_h)
         if not is_pow2(lanes) or lanes > 8:
             raise ValueError(f"lanes={lanes!r} must be a power of two up to 8")
         self._w, self._h, self._lanes = win_w, win_h, lanes
+        self._grey_bits = grey_format(grey_bits).bits
         super().__init__({
-            "i": In(stream.Signature(entry_layout(win_w, win_h, lanes))),
-            "o": Out(stream.Signature(big_layout(win_w, win_h))),
+            "i": In(stream.Signature(entry_layout(win_w, win_h, lanes, grey_bits))),
+            "o": Out(stream.Signature(big_layout(win_w, win_h, grey_bits))),
             "done": Out(1),
             "abort": Out(1),
         })
@@ -110,7 +116,7 @@ class PixelSerializer(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         n = self._lanes
-        cur = Signal(entry_layout(self._w, self._h, n))
+        cur = Signal(entry_layout(self._w, self._h, n, self._grey_bits))
         rem = Signal(n)           # lanes of cur still to emit
         fresh = Signal()          # nothing of cur emitted yet
         head = self.i.payload

@@ -113,16 +113,20 @@ def _check_none(opts):
     return None
 
 
-def _build_fixed(name, opts, threshold, hold=False):
+def _build_fixed(name, opts, threshold, hold=False, params=None):
     from ..model import FixedTracker
-    return ModelAdapter(name, FixedTracker(psr_threshold=threshold), psr_scale=PSR_SCALE,
+    return ModelAdapter(name, FixedTracker(params, psr_threshold=threshold), psr_scale=PSR_SCALE,
                         scale=opts.scale_of(name), hold=hold)
 
 
-def _build_float(name, opts):
+def _build_float(name, opts, params=None, grey="fixed"):
     from sw_ps.float_tracker import FloatTracker
-    return ModelAdapter(name, FloatTracker(psr_threshold=opts.psr_threshold), psr_scale=1.0,
-                        scale=opts.scale_of(name))
+    return ModelAdapter(name, FloatTracker(params, psr_threshold=opts.psr_threshold, grey=grey),
+                        psr_scale=1.0, scale=opts.scale_of(name))
+
+
+#: The 10-bit grey variants (``FixedParams.grey_bits``), not in the default set.
+GREY10 = FixedParams(grey_bits=10)
 
 
 def _rtl_class_of(opts):
@@ -199,7 +203,17 @@ TRACKERS = {s.name: s for s in (
     TrackerSpec("mosse4k-hw-nogate", "ours", "bit-exact model, gate off (threshold 0)",
                 lambda n, o: _build_fixed(n, o, 0.0), hardware=True),
     TrackerSpec("mosse4k-float", "ours", "float64 reference (sw_ps.float_tracker."
-                "FloatTracker), same gate", _build_float),
+                "FloatTracker) on the bit-exact model's 8-bit grey, same gate", _build_float),
+    TrackerSpec("mosse4k-hw-grey10", "ours", "bit-exact model elaborated for 10-bit grey "
+                "(FixedParams(grey_bits=10)), same gate",
+                lambda n, o: _build_fixed(n, o, o.psr_threshold, params=GREY10), hardware=True,
+                default=False),
+    TrackerSpec("mosse4k-float-grey10", "ours", "float64 reference on the 10-bit grey of "
+                "mosse4k-hw-grey10, same gate", lambda n, o: _build_float(n, o, GREY10),
+                default=False),
+    TrackerSpec("mosse4k-float-luma", "ours", "float64 reference on unrounded grey "
+                "((wr*R + wg*G + wb*B) / 256, FloatTracker(grey=\"exact\")), same gate",
+                lambda n, o: _build_float(n, o, grey="exact"), default=False),
     TrackerSpec("mosse4k-rtl", "ours", "the emitted Verilog of the whole design under "
                 "Verilator in the C++ harness (sim.cosim.cxx_run.CxxTracker; --rtl-harness "
                 "cocotb: the cocotb system bench, sim.cosim.rtl_run.RtlTracker), same gate; "

@@ -178,8 +178,8 @@ def test_constants_id_and_config():
     assert ident == ID_VALUE
     c = CONST["CONFIG"]
     assert cfg == c["log2_win_w"] | c["log2_win_h"] << 4 | c["fft_width"] << 8 \
-        | c["coef_width"] << 14
-    assert cfg == 6 | 6 << 4 | 32 << 8 | 64 << 14
+        | c["coef_width"] << 14 | c["grey_bits"] << 21
+    assert cfg == 6 | 6 << 4 | 32 << 8 | 64 << 14 | 8 << 21
 
 
 def test_every_address_decodes():

@@ -3,6 +3,7 @@
 read-only parts, against rtl.spec.layout."""
 
 import numpy as np
+import pytest
 from amaranth.sim import Simulator
 
 from rtl.coef_store import CoefStore
@@ -77,9 +78,13 @@ def test_ps_writes_pl_reads_and_back(rng):
     assert got_ps["back"] == [w for _, w in layout.coef_words(vals[0], vals[1], vals[2], P)[:12]]
 
 
-def test_patch_store(rng):
-    dut = PatchStore(P)
-    patch = rng.integers(0, 256, (P.patch_h, P.patch_w)).astype(np.uint8)
+@pytest.mark.parametrize("grey_bits", [8, 10])
+def test_patch_store(grey_bits, rng):
+    p = P.replace(grey_bits=grey_bits)
+    dut = PatchStore(p)
+    g = p.grey
+    patch = rng.integers(0, g.max + 1, (p.patch_h, p.patch_w)).astype(g.dtype)
+    patch[0, :2] = g.max          # the top bits of a pixel do not spill into the next
     words = []
 
     async def bench(ctx):
@@ -89,7 +94,7 @@ def test_patch_store(rng):
             ctx.set(dut.pl_we, 1)
             await ctx.tick()
         ctx.set(dut.pl_we, 0)
-        for i in range((patch.size + 3) // 4):
+        for i in range(layout.patch_word_count(p)):
             ctx.set(dut.bram.addr, 4 * i)
             ctx.set(dut.bram.en, 1)
             ctx.set(dut.bram.we, 0xF)  # writes from the PS are ignored
@@ -103,4 +108,11 @@ def test_patch_store(rng):
     sim.add_clock(1.7e-8, domain="patch")
     sim.add_testbench(bench)
     sim.run()
-    assert words == [w for _, w in layout.patch_words(patch)]
+    assert words == [w for _, w in layout.patch_words(patch, p)]
+    back = layout.patch_from_words(lambda a: words[a // 4], p)
+    np.testing.assert_array_equal(back, patch)
+    assert back.dtype == np.dtype(g.dtype)
+    if grey_bits == 10:
+        # two pixels a word in 16-bit little-endian halves
+        assert words[0] == int(patch[0, 0]) | int(patch[0, 1]) << 16 == 1023 | 1023 << 16
+    assert dut.address_bits == (layout.patch_aperture(p) - 1).bit_length()

@@ -115,16 +115,20 @@ def same(a, b):
     return [int(x) for x in np.asarray(a).flat] == [int(x) for x in np.asarray(b).flat]
 
 
-@pytest.mark.parametrize("gate", [0.0, 1000.0])
-def test_core_steps_against_model(gate):
+@pytest.mark.parametrize("gate,grey_bits", [(0.0, 8), (1000.0, 8), (0.0, 10)])
+def test_core_steps_against_model(gate, grey_bits):
     scene = Scene(SceneConfig(name="core", width=160, height=96, frames=4, target_size=10,
                               max_speed=2.0, seed=3, attributes=("turbidity",), strength=0.5))
     frames = [scene.frame(k) for k in range(len(scene))]
-    model = FixedTracker(P, psr_threshold=gate, init_config=InitConfig(n_samples=4))
+    p = P.replace(grey_bits=grey_bits)
+    model = FixedTracker(p, psr_threshold=gate, init_config=InitConfig(n_samples=4))
     model.init(frames[0], scene.box(0))
     x0, y0 = model.pos
-    dut = TrackerCore(P)
+    dut = TrackerCore(p)
     log = {"steps": []}
+
+    def grey(frame):
+        return grey_model(frame, p.grey_weights, grey_bits)
 
     async def bench(ctx):
         b = CoreBench(ctx, dut)
@@ -138,16 +142,16 @@ def test_core_steps_against_model(gate):
         # PATCH TO PS
         await b.pulse(dut.cmd_capture_patch)
         assert ctx.get(dut.capture)
-        await b.stream_big(big_items(grey_model(frames[0]), x0, y0, P))
+        await b.stream_big(big_items(grey(frames[0]), x0, y0, p))
         await b.wait(dut.patch_ready)
-        words = [await b.patch_read(4 * i) for i in range((P.patch_w * P.patch_h + 3) // 4)]
-        log["patch"] = np.array(words, dtype="<u4").view(np.uint8)[:P.patch_w * P.patch_h]
+        words = [await b.patch_read(4 * i) for i in range(layout.patch_word_count(p))]
+        log["patch"] = layout.patch_from_words(lambda a: words[a // 4], p)
         # H FROM PS: the PS writes A and B, the PL derives Hc
-        for addr, word in layout.coef_words(model.a_re, model.a_im, model.b, P):
+        for addr, word in layout.coef_words(model.a_re, model.a_im, model.b, p):
             await b.coef_write(addr, word)
         await b.pulse(dut.cmd_h_from_ps)
         await b.wait(dut.h_ready)
-        log["init"] = await b.read_coefs(P)
+        log["init"] = await b.read_coefs(p)
         # tracking
         ctx.set(dut.operate, 1)
         ctx.set(dut.track, 1)
@@ -155,12 +159,12 @@ def test_core_steps_against_model(gate):
         for k in range(1, len(frames)):
             assert ctx.get(dut.capture)
             px, py = ctx.get(dut.pos_x), ctx.get(dut.pos_y)
-            await b.stream_big(big_items(grey_model(frames[k]), px, py, P))
+            await b.stream_big(big_items(grey(frames[k]), px, py, p))
             await b.wait(~dut.busy)
             step = dict(pos=(ctx.get(dut.pos_x), ctx.get(dut.pos_y)), peak=ctx.get(dut.peak),
                         psr=ctx.get(dut.psr), updated=ctx.get(dut.updated),
                         cycles=ctx.get(dut.cycles))
-            step["coefs"] = await b.read_coefs(P)
+            step["coefs"] = await b.read_coefs(p)
             log["steps"].append(step)
 
     m = Module()
@@ -173,7 +177,9 @@ def test_core_steps_against_model(gate):
     sim.run()
 
     patch = model.patch(frames[0], x0, y0)
-    np.testing.assert_array_equal(log["patch"].reshape(P.patch_h, P.patch_w), patch)
+    np.testing.assert_array_equal(log["patch"], patch)
+    if grey_bits > 8:
+        assert np.any(patch % 4), "the 10-bit patch must hold values between 8-bit levels"
     init = log["init"]
     assert same(init[layout.PART_H_RE], model.h_re) and same(init[layout.PART_H_IM], model.h_im)
     assert same(init[layout.PART_B], model.b)

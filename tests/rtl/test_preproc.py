@@ -32,14 +32,19 @@ def check(dut, wins, out):
         assert [c[3] for c in chunk] == [int(k == n - 1) for k in range(n)]
 
 
-def windows(rng, h, w):
-    one = np.zeros((h, w), np.uint8)
-    one[h // 3, w // 2] = 255
-    return [rng.integers(0, 256, (h, w)).astype(np.uint8),
-            np.full((h, w), 200, np.uint8),                        # flat
-            (rng.integers(0, 2, (h, w)) * 255).astype(np.uint8),   # maximum contrast
+def windows(rng, h, w, p=None):
+    """Every case of the preprocessor for the grey width of ``p`` (default
+    8 bits)."""
+    g = (p or FixedParams()).grey
+    top, dt = g.max, g.dtype
+    one = np.zeros((h, w), dt)
+    one[h // 3, w // 2] = top
+    mid = (top + 1) // 2
+    return [rng.integers(0, top + 1, (h, w)).astype(dt),
+            np.full((h, w), 200 << g.unit_shift, dt),              # flat
+            (rng.integers(0, 2, (h, w)) * top).astype(dt),         # maximum contrast
             one,                                                   # extreme |z|
-            np.clip(rng.normal(128, 3, (h, w)), 0, 255).astype(np.uint8)]  # low contrast
+            np.clip(rng.normal(mid, 3, (h, w)), 0, top).astype(dt)]  # low contrast
 
 
 def test_small_window_all_cases_with_gaps(rng, stream_sim):
@@ -65,6 +70,18 @@ def test_default_64x64(rng, stream_sim):
     dut = Preprocessor(FixedParams())
     wins = [rng.integers(0, 256, (64, 64)).astype(np.uint8)]
     out, _ = run(stream_sim, dut, wins)
+    check(dut, wins, out)
+
+
+def test_10bit_grey_all_cases_with_gaps(rng, stream_sim):
+    """A 1024-entry LUT: every 10-bit value addresses its own entry."""
+    p = FixedParams(win_w=16, win_h=8, psr_exclude=5, grey_bits=10)
+    dut = Preprocessor(p)
+    assert len(dut.i.payload.grey) == 10
+    wins = windows(rng, 8, 16, p)
+    # a ramp in steps of 7: every residue mod 4, i.e. values between the 8-bit levels
+    wins.append(np.arange(3, 3 + 128, dtype=np.uint16).reshape(8, 16) * 7 % 1024)
+    out, _ = run(stream_sim, dut, wins, rng, idle=0.2, stall=0.3)
     check(dut, wins, out)
 
 

@@ -2,10 +2,11 @@
 """The top level in the Amaranth simulator: the register file resets to the
 parameters, so a non-default ``FixedParams.grey_weights`` reaches the front
 end's grey conversion after reset exactly as :func:`grey_model` computes it
-with the same weights (the RTL and ``FixedTracker`` agree); and the flat
-Vivado port names."""
+with the same weights and grey width (the RTL and ``FixedTracker`` agree);
+and the flat Vivado port names."""
 
 import numpy as np
+import pytest
 from amaranth.sim import Simulator
 
 from rtl.spec.params import FixedParams
@@ -33,11 +34,15 @@ def test_flat_port_names():
     assert len(names) == 3 + 10 + 17 + 14
 
 
-def test_grey_weights_reset_from_params(rng):
-    dut = MosseTracker(P, max_width=64, max_height=32)
+@pytest.mark.parametrize("grey_bits", [8, 10])
+def test_grey_weights_reset_from_params(grey_bits, rng):
+    p = P.replace(grey_bits=grey_bits)
+    dut = MosseTracker(p, max_width=64, max_height=32)
     frame = rng.integers(0, 256, (FH, FW, 3)).astype(np.uint8)
-    want = grey_model(frame, P.grey_weights)
-    assert not np.array_equal(want, grey_model(frame)), "pick weights that matter"
+    want = grey_model(frame, p.grey_weights, grey_bits)
+    assert not np.array_equal(want, grey_model(frame, grey_bits=grey_bits)), \
+        "pick weights that matter"
+    assert len(dut.frontend.big.payload.grey) == len(dut.core.big.payload.grey) == grey_bits
     fe = dut.frontend
     got = {}
 
@@ -113,8 +118,10 @@ def test_grey_weights_reset_from_params(rng):
     assert pix, "no big-window pixel captured"
     # the big window is centred on the reset position (0, 0): its in-frame
     # part is the top-left win_w x win_h corner
-    first = [k for k, p in enumerate(pix) if p.first]
+    first = [k for k, q in enumerate(pix) if q.first]
     one = pix[first[0]:first[0] + P.win_w * P.win_h]
-    assert [(p.row, p.col) for p in one] == [(P.win_h + y, P.win_w + x)
+    assert [(q.row, q.col) for q in one] == [(P.win_h + y, P.win_w + x)
                                              for y in range(P.win_h) for x in range(P.win_w)]
-    assert [p.grey for p in one] == [int(v) for v in want[:P.win_h, :P.win_w].flat]
+    assert [q.grey for q in one] == [int(v) for v in want[:P.win_h, :P.win_w].flat]
+    if grey_bits > 8:
+        assert any(q.grey > 255 for q in one) and any(q.grey % 4 for q in one)

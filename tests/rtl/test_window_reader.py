@@ -18,7 +18,7 @@ def big_buffer(grey, px, py, p):
     """What the capture leaves in the buffer: in-frame pixels of the big
     window, 0xEE (never read) elsewhere."""
     fh, fw = grey.shape
-    buf = np.full((p.big_h, p.big_w), 0xEE, np.uint8)
+    buf = np.full((p.big_h, p.big_w), 0xEE, p.grey.dtype)
     bx, by = px - p.win_w, py - p.win_h
     for r in range(p.big_h):
         for c in range(p.big_w):
@@ -28,16 +28,19 @@ def big_buffer(grey, px, py, p):
     return buf, bx, by
 
 
-@pytest.mark.parametrize("pos", [(40, 20), (0, 0), (59, 29), (3, 28), (30, 1)])
-def test_windows_and_patch(pos, rng):
+@pytest.mark.parametrize("pos,grey_bits", [((40, 20), 8), ((0, 0), 8), ((59, 29), 8),
+                                           ((3, 28), 8), ((30, 1), 8), ((40, 20), 10),
+                                           ((59, 1), 10)])
+def test_windows_and_patch(pos, grey_bits, rng):
     fh, fw = 30, 60
-    grey = rng.integers(0, 255, (fh, fw)).astype(np.uint8)
+    p = P.replace(grey_bits=grey_bits)
+    grey = rng.integers(0, p.grey.max + 1, (fh, fw)).astype(p.grey.dtype)
     px, py = pos
-    buf, bx, by = big_buffer(grey, px, py, P)
-    dut = WindowReader(P)
+    buf, bx, by = big_buffer(grey, px, py, p)
+    dut = WindowReader(p)
     top = Module()
     top.submodules.dut = dut
-    mem = Memory(shape=8, depth=P.big_w * P.big_h, init=[int(v) for v in buf.reshape(-1)])
+    mem = Memory(shape=grey_bits, depth=p.big_w * p.big_h, init=[int(v) for v in buf.reshape(-1)])
     top.submodules.mem = mem
     rp = mem.read_port()
     top.d.comb += [rp.addr.eq(dut.mem_addr), rp.en.eq(dut.mem_en), dut.mem_data.eq(rp.data)]
@@ -69,7 +72,7 @@ def test_windows_and_patch(pos, rng):
     sim.add_testbench(bench)
     sim.run()
     for (cx, cy, patch), pix in zip(reads, got):
-        w, h = (P.patch_w, P.patch_h) if patch else (P.win_w, P.win_h)
+        w, h = (p.patch_w, p.patch_h) if patch else (p.win_w, p.win_h)
         want = extract_window(grey, cx, cy, w, h)
         np.testing.assert_array_equal(np.array([q[0] for q in pix]).reshape(h, w), want)
         assert [q[1] for q in pix] == [int(k == 0) for k in range(w * h)]

@@ -146,7 +146,7 @@ def simulate(dut, beats, ctls, prng, *, idle=0.0, stall=0.0, big_stall=0.0, clea
 
 
 def check_against_model(dut, beats, ctls, res, clear_at=None):
-    model = FrontEndModel(dut.max_width, dut.max_height, dut.win_w, dut.win_h)
+    model = FrontEndModel(dut.max_width, dut.max_height, dut.win_w, dut.win_h, dut.grey_bits)
     want = []
     k = 0
     for i, (wd, u, l) in enumerate(beats):
@@ -216,13 +216,14 @@ def fuzz_stream(prng, w, h, max_wb, max_h, n_frames, sizes):
     return flatten_lines(lines), ctls
 
 
-@pytest.mark.parametrize("w,h,max_w,max_h,sizes", [
-    (8, 8, 64, 24, [(32, 12), (64, 20), (24, 6), (4, 18)]),
-    (8, 16, 96, 40, [(64, 24), (96, 8)]),
+@pytest.mark.parametrize("w,h,max_w,max_h,sizes,grey_bits", [
+    (8, 8, 64, 24, [(32, 12), (64, 20), (24, 6), (4, 18)], 8),
+    (8, 16, 96, 40, [(64, 24), (96, 8)], 8),
+    (8, 8, 64, 24, [(32, 12), (64, 20), (24, 6), (4, 18)], 10),
 ])
-def test_fuzz_against_reference(w, h, max_w, max_h, sizes, rng):
+def test_fuzz_against_reference(w, h, max_w, max_h, sizes, grey_bits, rng):
     prng = random.Random(int(rng.integers(2 ** 32)))
-    dut = VideoFrontEnd(max_width=max_w, max_height=max_h, win_w=w, win_h=h)
+    dut = VideoFrontEnd(max_width=max_w, max_height=max_h, win_w=w, win_h=h, grey_bits=grey_bits)
     beats, ctls = fuzz_stream(prng, w, h, max_w // 4, max_h, 14, sizes)
     fw, fh = max(sizes)
     res = simulate(dut, beats, ctls, prng, idle=0.2, stall=0.25, big_stall=0.3, churn=0.03,
@@ -232,6 +233,11 @@ def test_fuzz_against_reference(w, h, max_w, max_h, sizes, rng):
         "the stream must exercise errors, complete frames and captures"
     # some captures were decided on a line after the start of frame
     assert any(c["line"] > 0 for c in model.captures), "no capture began below line 0"
+    greys = {p[0] for p in res["big"]}
+    assert max(greys) < 1 << grey_bits
+    if grey_bits > 8:
+        assert max(greys) > 255, "10-bit grey must use its top bits"
+        assert len(dut.big.payload.grey) == 10
 
 
 def good_frames(prng, fw, fh, n, w, h, positions):
@@ -248,10 +254,11 @@ def good_frames(prng, fw, fh, n, w, h, positions):
     return flatten_lines(lines), ctls
 
 
-def test_latency_and_full_throughput(rng):
+@pytest.mark.parametrize("grey_bits", [8, 10])
+def test_latency_and_full_throughput(grey_bits, rng):
     prng = random.Random(int(rng.integers(2 ** 32)))
     w = h = 8
-    dut = VideoFrontEnd(max_width=128, max_height=32, win_w=w, win_h=h)
+    dut = VideoFrontEnd(max_width=128, max_height=32, win_w=w, win_h=h, grey_bits=grey_bits)
     beats, ctls = good_frames(prng, 8 * w, 12, 2, w, h, [(w, h), (w + 1, h)])
     res = simulate(dut, beats, ctls, prng)
     check_against_model(dut, beats, ctls, res)
@@ -407,6 +414,7 @@ def test_position_taken_late(fw, h, timing, rng):
     (dict(win_w=2048), ValueError, "win_w=2048"),
     (dict(win_h="64"), TypeError, "win_h='64'"),
     (dict(win_w=True), TypeError, "win_w=True"),
+    (dict(grey_bits=12), ValueError, "grey_bits=12"),
 ])
 def test_bad_parameters(kw, exc, match):
     with pytest.raises(exc, match=match):

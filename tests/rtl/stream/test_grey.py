@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: BSD-2-Clause
-"""Grey conversion of 4 lanes in the Amaranth simulator, bit-exact to grey_model."""
+"""Grey conversion of 4 lanes in the Amaranth simulator, bit-exact to grey_model,
+for 8-bit and 10-bit grey."""
 
 import numpy as np
 import pytest
@@ -10,10 +11,10 @@ from rtl.stream.grey import GreyLanes
 from rtl.stream.grey_model import grey_model
 
 
-def run(words, weights, ens):
+def run(words, weights, ens, grey_bits=8):
     """Feed one 96-bit word a clock with enable pattern ``ens``; returns the
     grey words seen after each enabled clock, aligned to ``latency``."""
-    dut = GreyLanes(4)
+    dut = GreyLanes(4, grey_bits)
     outs = []
 
     async def bench(ctx):
@@ -40,7 +41,8 @@ def run(words, weights, ens):
     return outs
 
 
-def test_random_pixels_and_weights_with_enable_gaps(rng):
+@pytest.mark.parametrize("grey_bits", [8, 10])
+def test_random_pixels_and_weights_with_enable_gaps(grey_bits, rng):
     n = 300
     rgb = rng.integers(0, 256, (n, 4, 3), dtype=np.uint8)
     rgb[:8] = 255                                       # saturation with any weight sum > 256
@@ -49,13 +51,19 @@ def test_random_pixels_and_weights_with_enable_gaps(rng):
     weights[:4] = [(255, 255, 255), (77, 150, 29), (0, 0, 0), (86, 85, 86)]
     words = [frame_to_beats(rgb[k][None])[0][0] for k in range(n)]
     ens = [int(v) for v in rng.random(2 * n + 10) < 0.6] + [1] * (n + 4)
-    outs = run(words, weights, ens)
+    outs = run(words, weights, ens, grey_bits)
     lat = GreyLanes().latency
+    mask = (1 << grey_bits) - 1
     for k in range(n):
-        want = grey_model(rgb[k], weights[k])
-        got = [(outs[k + lat - 1] >> (8 * p)) & 0xFF for p in range(4)]
+        want = grey_model(rgb[k], weights[k], grey_bits)
+        got = [(outs[k + lat - 1] >> (grey_bits * p)) & mask for p in range(4)]
         assert got == [int(v) for v in want], f"word {k}: weights {weights[k]} rgb {rgb[k].tolist()}"
     assert sum(sum(w) > 256 for w in weights) > n // 2, "the sample must exercise saturation"
+    # both ends of the range and, at 10 bits, values no 8-bit grey can take
+    seen = {int(v) for k in range(n) for v in grey_model(rgb[k], weights[k], grey_bits)}
+    assert {0, mask} <= seen
+    if grey_bits > 8:
+        assert any(v % 4 for v in seen)
 
 
 def test_weights_are_sampled_with_the_pixel():
@@ -71,3 +79,13 @@ def test_weights_are_sampled_with_the_pixel():
 def test_bad_lanes(lanes):
     with pytest.raises(ValueError, match="lanes"):
         GreyLanes(lanes)
+
+
+@pytest.mark.parametrize("bits", [9, 12])
+def test_bad_grey_bits(bits):
+    with pytest.raises(ValueError, match=f"grey_bits={bits}"):
+        GreyLanes(4, bits)
+
+
+def test_grey_width():
+    assert len(GreyLanes(4).grey) == 32 and len(GreyLanes(4, 10).grey) == 40

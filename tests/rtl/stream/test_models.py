@@ -51,10 +51,11 @@ def test_box_outline_brute_force(rng):
         draw_box(f, 1, 1, 4, 4, 0, (0, 0, 0))
 
 
-@pytest.mark.parametrize("w,h", [(8, 8), (16, 8)])
-def test_big_window_pixels_brute_force(w, h, rng):
+@pytest.mark.parametrize("w,h,dtype", [(8, 8, np.uint8), (16, 8, np.uint8), (8, 8, np.uint16)])
+def test_big_window_pixels_brute_force(w, h, dtype, rng):
     fh, fw = 24, 40
-    grey = rng.integers(0, 256, (fh, fw), dtype=np.uint8)
+    top = np.iinfo(np.uint8).max if dtype == np.uint8 else 1023
+    grey = rng.integers(0, top + 1, (fh, fw)).astype(dtype)
     for px, py in [(0, 0), (3, 5), (20, 12), (39, 23), (41, 2), (fw + w, 4), (100, 100), (6, 30)]:
         got = big_window_pixels(grey, px, py, w, h)
         want = [(y - (py - h), x - (px - w), grey[y, x],
@@ -66,8 +67,10 @@ def test_big_window_pixels_brute_force(w, h, rng):
         # the clamped read-back at the capture's own centre is window_model's window
         cx, cy = clamp_position(px, py, fw, fh)
         cap = big_window_pixels(grey, cx, cy, w, h)
-        np.testing.assert_array_equal(read_back_window(cap, cx, cy, cx, cy, w, h, fw, fh),
-                                      extract_window(grey, cx, cy, w, h))
+        assert cap["grey"].dtype == dtype       # 10-bit grey is not cut to 8 bits
+        back = read_back_window(cap, cx, cy, cx, cy, w, h, fw, fh)
+        assert back.dtype == dtype
+        np.testing.assert_array_equal(back, extract_window(grey, cx, cy, w, h))
         # and every window up to half a window away, as the core reads them
         for dx, dy in [(-w // 2, 0), (w // 2, h // 2), (0, -h // 2)]:
             qx, qy = clamp_position(cx + dx, cy + dy, fw, fh)
@@ -85,10 +88,10 @@ def run_model(frames, ctls, model):
     return outs
 
 
-@pytest.mark.parametrize("w,h", [(8, 8), (16, 8)])
-def test_reference_agrees_with_numpy_models_on_good_frames(w, h, rng):
+@pytest.mark.parametrize("w,h,grey_bits", [(8, 8, 8), (16, 8, 8), (8, 8, 10)])
+def test_reference_agrees_with_numpy_models_on_good_frames(w, h, grey_bits, rng):
     fh, fw = 20, 48
-    model = FrontEndModel(64, 32, w, h)
+    model = FrontEndModel(64, 32, w, h, grey_bits)
     frames, ctls = [], []
     for k in range(8):
         frames.append(rng.integers(0, 256, (fh, fw, 3), dtype=np.uint8))
@@ -108,7 +111,7 @@ def test_reference_agrees_with_numpy_models_on_good_frames(w, h, rng):
         want = draw_box(f, c["box_x"], c["box_y"], c["box_w"], c["box_h"], c["box_thick"] + 1,
                         ((col >> 16) & 255, (col >> 8) & 255, col & 255)) if c["box_en"] else f
         np.testing.assert_array_equal(got, want, err_msg=f"frame {k}")
-        grey = grey_model(f, (c["grey_wr"], c["grey_wg"], c["grey_wb"]))
+        grey = grey_model(f, (c["grey_wr"], c["grey_wg"], c["grey_wb"]), grey_bits)
         ref = big_window_pixels(grey, c["pos_x"], c["pos_y"], w, h)
         pix = [p for p, s in zip(model.pixels, model.pixel_sof) if s == k]
         assert [(p[2], p[1], p[0], p[3]) for p in pix] == \
