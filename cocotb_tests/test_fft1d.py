@@ -15,8 +15,14 @@ CONFIGS = [
 ]
 
 
-@pytest.mark.parametrize("sim", ["icarus", "verilator"])
-@pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: f"n{c['n']}w{c['width']}")
+# Verilator runs every configuration; Icarus (the other simulator's semantics on
+# the same flow) the smallest, whose sweep covers the same constructs
+CASES = [pytest.param(cfg, sim, id=f"n{cfg['n']}w{cfg['width']}-{sim}")
+         for cfg in CONFIGS for sim in ("icarus", "verilator")
+         if sim == "verilator" or cfg["n"] == min(c["n"] for c in CONFIGS)]
+
+
+@pytest.mark.parametrize("cfg, sim", CASES)
 def test_fft1d(cfg, sim):
     if not have_simulator(sim):
         pytest.fail(f"simulator {sim} is not installed (.ci/run installs Icarus)")

@@ -70,3 +70,13 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):
     terminalreporter.write_sep("-", f"test time per group: {whole:.0f} s summed over workers")
     for g, t in sorted(total.items(), key=lambda kv: -kv[1])[:25]:
         terminalreporter.write_line(f"{t:8.1f} s  {100 * t / whole:5.1f} %  {g}")
+
+
+@pytest.fixture(scope="session")
+def cxx_library():
+    """The C++ harness (sim/cosim/cxx_sim.py) built without profile-guided
+    optimisation: the tests' runs are short, and the PGO build (two compiles
+    and a training run) costs more CPU than it saves them; ``make sim``,
+    ``make bench`` and ``make eval`` use the PGO build."""
+    from sim.cosim.cxx_sim import load_library
+    return load_library(pgo=False)

@@ -15,13 +15,13 @@ from rtl.spec import layout, timing
 from rtl.spec.params import FixedParams
 from rtl.spec.regmap import REGISTERS, by_name
 from sim.cosim.cxx_run import CxxTracker, failures, run_system_cxx
-from sim.cosim.cxx_sim import CxxSim, check_sequence, load_library, raster_beats
+from sim.cosim.cxx_sim import CxxSim, check_sequence, raster_beats
 from sw_ps import regs
 
 
 @pytest.fixture(scope="module")
-def lib():
-    return load_library()
+def lib(cxx_library):
+    return cxx_library
 
 
 def _clean(r, frames):
