@@ -10,7 +10,7 @@ SEQ    ?=
 SIM    ?= verilator
 JOBS   ?= auto
 
-.PHONY: all venv sim test test-fast formal lint-imports bench synth verilog lint eval scenes docs clean distclean help
+.PHONY: all venv sim test test-fast formal lint-imports bench synth verilog lint eval scenes docs fuzz clean distclean help
 
 help:
 	@echo "make all          - verilog, lint, docs and test"
@@ -18,6 +18,7 @@ help:
 	@echo "make test         - all tests (pytest, cocotb, lint, import layers)"
 	@echo "make test-fast    - the tests without the long 4K simulations (pytest -m \"not long\")"
 	@echo "make formal       - the formal proofs (SymbiYosys), prints each one's runtime"
+	@echo "make fuzz         - control-plane fuzzing of the emitted design (PROGRAMS=, SEED=), writes build/fuzz/fuzz.json"
 	@echo "make lint-imports - the import-layer contracts of pyproject.toml"
 	@echo "make bench        - benchmarks, writes build/bench/bench.json"
 	@echo "make synth        - Yosys synth_xilinx resource counts, writes build/synth/resources.json"
@@ -49,6 +50,12 @@ test-fast: $(STAMP)
 
 formal: $(STAMP)
 	$(PY) -m rtl.formal --out build/formal
+
+PROGRAMS ?= 1000
+SEED     ?= 1
+
+fuzz: $(STAMP)
+	$(PY) -m sim.fuzz --seed $(SEED) --programs $(PROGRAMS) --directed --json build/fuzz/fuzz.json
 
 lint-imports: $(STAMP)
 	$(VENV)/bin/lint-imports
