@@ -19,24 +19,17 @@ frame independently with the numpy models: ``draw_box`` (or an exact copy),
 against ``window_model.extract_window``.
 
 Parameters arrive in ``COCOTB_PARAMS``: max_width, max_height, win_w, win_h,
-seed, sizes (list of [w, h]), latency, big_latency, fifo_depth, full_4k.
+seed, sizes (list of [w, h]), latency, big_latency, fifo_depth.
 """
 
 import cocotb
-import numpy as np
 from cocotb.triggers import ClockCycles, FallingEdge, RisingEdge
-from cocotbext.axi import AxiStreamFrame
 
 from cocotb_tests.frontend_bench import (H, M_VIDEO, MAX_H, MAX_W, P, S_VIDEO, SEED, SIM, TB,
-                                         Segment, W, colour_rgb, controls_for, good_segment,
-                                         pauses, random_frame, sizes, tail_segment,
-                                         window_positions)
-from rtl.stream.box_model import (beats_to_frame, big_window_pixels, draw_box, frame_to_beats,
-                                  read_back_window)
+                                         Segment, W, controls_for, good_segment, pauses,
+                                         random_frame, sizes, tail_segment, window_positions)
 from rtl.stream.frontend import ERROR_PORTS
-from rtl.stream.frontend_model import FrontEndModel, LINE_FIELDS, default_controls, frame_lines
-from rtl.stream.grey_model import grey_model
-from rtl.stream.window_model import extract_window
+from rtl.stream.frontend_model import FrontEndModel, LINE_FIELDS, frame_lines
 
 
 GOOD_CASES = ["s0_none", "s0_random", "s0_bursty", "s1_none", "s1_random", "s1_bursty", "s2_random"]
@@ -44,7 +37,7 @@ PATTERNS = {"none": ("none", "none", "always"), "random": ("random", "random", "
             "bursty": ("bursty", "alternate", "slow")}
 
 
-@cocotb.test(skip=P.get("full_4k_only", False))
+@cocotb.test()
 @cocotb.parametrize(case=GOOD_CASES)
 async def good_frames(dut, case):
     """Frames of one size with windows at corners, edges, partly outside;
@@ -103,7 +96,7 @@ BAD_KINDS = ["early_tlast", "late_tlast", "long_line", "missing_sof", "mid_sof_l
              "mid_sof_start"]
 
 
-@cocotb.test(skip=P.get("full_4k_only", False))
+@cocotb.test()
 @cocotb.parametrize(kind=BAD_KINDS)
 async def bad_stream_recovers(dut, kind):
     """Two good frames, a broken one, two good ones: the error is counted
@@ -127,7 +120,7 @@ async def bad_stream_recovers(dut, kind):
     assert model.aborts == int(kind != "missing_sof"), tb.msg(f"{model.aborts} aborts")
 
 
-@cocotb.test(skip=P.get("full_4k_only", False))
+@cocotb.test()
 async def missing_sof_height_unknown(dut):
     """First frame after reset (height unknown): more than max_height lines
     without a tuser count as a missing start of frame."""
@@ -144,7 +137,7 @@ async def missing_sof_height_unknown(dut):
     assert tb.checked == 2, tb.msg("frames checked")
 
 
-@cocotb.test(skip=P.get("full_4k_only", False))
+@cocotb.test()
 async def tvalid_gaps(dut):
     """Gaps of tvalid from 1 to 10000 clocks inside lines and between frames
     change nothing."""
@@ -158,7 +151,7 @@ async def tvalid_gaps(dut):
     assert tb.checked == 3, tb.msg("frames checked")
 
 
-@cocotb.test(skip=P.get("full_4k_only", False))
+@cocotb.test()
 async def soft_reset_keeps_video(dut):
     """``soft_reset`` pulses at random clocks under random idle clocks,
     back-pressure and big-stream stalls: the video (with its boxes), the
@@ -176,7 +169,7 @@ async def soft_reset_keeps_video(dut):
     assert sum(model.errors.values()) == 0 and model.frame_count == 4, tb.msg("soft reset")
 
 
-@cocotb.test(skip=P.get("full_4k_only", False))
+@cocotb.test()
 @cocotb.parametrize(timing=["none", "random"])
 async def position_taken_late(dut, timing):
     """The tracker's result for a frame arrives after the next start of
@@ -247,7 +240,7 @@ class FlatMonitor:
                 self.beats.append((int(s["data"].value), int(s["user"].value), int(s["last"].value)))
 
 
-@cocotb.test(skip=P.get("full_4k_only", False))
+@cocotb.test()
 async def reset_mid_frame(dut):
     """Reset in the middle of a line of a frame: afterwards the front end is
     out of sync until the next tuser; from then on everything is exact."""
@@ -336,7 +329,7 @@ def to_lines(beats):
     return lines
 
 
-@cocotb.test(skip=P.get("full_4k_only", False))
+@cocotb.test()
 async def error_counters_saturate_and_clear(dut):
     """65540 starts of frame in a row count 65535 mid-frame SOFs (saturated;
     on Icarus, too slow for that, 300 count 299); the stream recovers, and
@@ -367,7 +360,7 @@ async def error_counters_saturate_and_clear(dut):
     assert int(dut.frame_count.value) == 2 and int(dut.in_sync.value) == 1
 
 
-@cocotb.test(skip=P.get("full_4k_only", False))
+@cocotb.test()
 async def latency(dut):
     """Beat in to beat out is ``latency`` clocks; beat in to its first big
     pixel ``big_latency`` clocks; full rate throughout."""
@@ -399,64 +392,3 @@ async def latency(dut):
     if fw >= 8 * W:   # shorter lines may fill the FIFO (by design)
         assert stamps["in"] == list(range(stamps["in"][0], stamps["in"][0] + n)), tb.msg("input gaps")
         assert stamps["out"] == list(range(stamps["out"][0], stamps["out"][0] + n)), tb.msg("output gaps")
-
-
-@cocotb.test(skip=not P.get("full_4k", False))
-async def full_4k_frame(dut):
-    """One 3840x2160 frame at full rate (no idle, m_axis and big always
-    ready): every output pixel against draw_box, the big window bit-exact,
-    and s_axis_video.tready never falls."""
-    fw, fh = 3840, 2160
-    tb = TB(dut, SEED + 7000)
-    await tb.reset()
-    fell = []
-
-    async def watch_ready():
-        while True:
-            await FallingEdge(dut.s_axis_video__tready)
-            if not dut.rst.value:
-                fell.append(1)
-
-    f = random_frame(tb.rng, fw, fh)
-    pos = (1234 + 2, 777)            # big-window origin at x = 1172: lines span 33 beats
-    c = default_controls(grey_wr=90, grey_wg=140, grey_wb=60, pos_x=pos[0], pos_y=pos[1],
-                         capture=1, box_en=1, box_x=2000, box_y=1000, box_w=301, box_h=200,
-                         box_thick=3, box_colour=0x20E040)
-    tb.ctls = [c, default_controls()]
-    tb.n_sof = 0
-    tb.set_controls(c)
-    lines = frame_to_beats(f)
-    frames = [AxiStreamFrame(l, tuser=[1] + [0] * (len(l) - 1) if y == 0 else 0)
-              for y, l in enumerate(lines)]
-    frames.append(AxiStreamFrame([0] * (fw // 4), tuser=[1] + [0] * (fw // 4 - 1)))
-    mon = cocotb.start_soon(tb.big_monitor("always"))
-    cocotb.start_soon(watch_ready())
-    for fr in frames:
-        await tb.source.send(fr)
-    await tb.source.wait()
-    await tb.drain(len(frames), (fh + 1) * fw // 4)
-    mon.cancel()
-    assert not fell, tb.msg(f"s_axis_video.tready fell {len(fell)} times")
-    out = []
-    while not tb.sink.empty():
-        out.append(tb.sink.recv_nowait(compact=False))
-    assert len(out) == fh + 1, tb.msg(f"{len(out)} lines")
-    assert all(fr.tuser[0] == 1 and not any(fr.tuser[1:]) for fr in (out[0], out[-1]))
-    assert not any(any(fr.tuser) for fr in out[1:-1]), tb.msg("tuser moved")
-    got = beats_to_frame([fr.tdata for fr in out[:fh]])
-    want = draw_box(f, c["box_x"], c["box_y"], c["box_w"], c["box_h"], c["box_thick"] + 1,
-                    colour_rgb(c["box_colour"]))
-    bad = (got != want).any(axis=2)
-    assert not bad.any(), tb.msg(f"{bad.sum()} output pixels differ")
-    grey = grey_model(f, (c["grey_wr"], c["grey_wg"], c["grey_wb"]))
-    ref = big_window_pixels(grey, pos[0], pos[1], W, H)
-    want_cap = [(int(r["grey"]), int(r["col"]), int(r["row"]), int(r["in_win"]),
-                 int(k == 0), int(k == len(ref) - 1)) for k, r in enumerate(ref)]
-    assert len(ref) == 4 * W * H
-    assert tb.big == want_cap, tb.msg(f"big window ({len(tb.big)} pixels)")
-    win = read_back_window(ref, pos[0], pos[1], pos[0], pos[1], W, H, fw, fh)
-    np.testing.assert_array_equal(win, extract_window(grey, pos[0], pos[1], W, H))
-    st = tb.status()
-    assert (st["frame_count"], st["frame_w"], st["frame_h"]) == (1, fw, fh), tb.msg(f"{st}")
-    assert sum(st[n] for n in ERROR_PORTS) == 0 and tb.pulses["done"] == 1, tb.msg(f"{st}")
-    assert tb.pulses["eof"] == 1

@@ -2,9 +2,9 @@
 """pytest entry: the video front end's emitted Verilog under Verilator, one
 build per parameter set, and under Icarus for the first set (the other
 simulator's semantics on the same flow; the larger sets would only repeat
-on Icarus, minutes slower, what Verilator shows); the full 3840x2160 frame
-runs on Verilator only, sharing the 64x64 build and running in a folder of its own
-so that it overlaps the others."""
+on Icarus, minutes slower, what Verilator shows). Full-rate 3840x2160
+frames through the whole design (no blanking, tready never falls, output
+equal to input, a patch captured) are in tests/test_cxx_harness.py."""
 
 
 import pytest
@@ -39,28 +39,18 @@ def build(cfg, where):
     return name, src, params
 
 
-def run(cfg, sim, run_dir=None, **extra):
-    """Build (once per configuration and simulator) and run the bench;
-    ``run_dir`` runs it in a folder of its own, sharing the build."""
+def run(cfg, sim, **extra):
+    """Build (once per configuration and simulator) and run the bench."""
     if not have_simulator(sim):
         pytest.fail(f"simulator {sim} is not installed (.ci/run installs Icarus)")
     name, src, params = build(cfg, sim)
     params.update(extra, sim=sim)
-    test_dir = None
-    if run_dir is not None:
-        test_dir = BUILD / name / run_dir
-        test_dir.mkdir(parents=True, exist_ok=True)
     try:
         run_cocotb(sources=[src], toplevel="frontend", module="cocotb_tests.frontend_tb",
-                   simulator=sim, build_name=name, params=params, test_dir=test_dir)
+                   simulator=sim, build_name=name, params=params)
     except AssertionError as e:
         raise AssertionError(f"{e} (seed {cfg['seed']}; the cocotb log names the failing "
                              f"test and its derived seed)") from e
-
-
-def test_frontend_full_4k_frame():
-    # the w64 build of test_frontend, run in a folder of its own so the two overlap
-    run(CONFIGS[2], "verilator", run_dir="run_4k", full_4k=True, full_4k_only=True)
 
 
 @pytest.mark.parametrize("cfg, sim", [pytest.param(CONFIGS[0], "icarus", id="w16-icarus")] + [

@@ -30,11 +30,10 @@ def pytest_runtest_makereport(item, call):
 #: first. ``make test`` runs pytest-xdist with ``--maxschedchunk 1``, which
 #: hands each worker two consecutive tests to start with and then one at a
 #: time: the order below puts the longest alone at the head of the first
-#: worker and the next two at the head of the second, so that they overlap
+#: worker and the next at the head of the second, so that they overlap
 #: everything else instead of queueing behind each other.
 LONG = ("cocotb_tests/test_system.py::test_system[icarus]",
-        "cocotb_tests/test_system.py::test_system[verilator]",
-        "cocotb_tests/test_frontend.py::test_frontend_full_4k_frame")
+        "cocotb_tests/test_system.py::test_system[verilator]")
 
 
 def pytest_collection_modifyitems(session, config, items):

@@ -113,6 +113,45 @@ def test_back_pressure_keeps_the_frame(sim, rng):
     assert c["stalls"] > 0, f"seed {seed}: the back-pressure never reached the input"
 
 
+def test_full_rate_4k_frames(lib, rng):
+    """3840x2160 frames with no blanking at all, a beat on every clock: the
+    input's tready never falls, the output equals the input (tracking off),
+    and a patch captured from such a frame equals the model's."""
+    from sim.cosim.cxx_run import CxxRunner
+    from sim.model import FixedTracker
+    from sw_ps import driver
+    p = FixedParams()
+    frame = rng.integers(0, 256, (2160, 3840, 3), dtype=np.uint8)
+    data, flags, idle = raster_beats(frame)
+    idle[:] = 0
+    with CxxSim(3840, 2160, library=lib) as s:
+        s.reset()
+        s.push_beats(data, flags, idle)
+        s.run_until_frames_out(1, 2 * s.frame_clocks)
+        assert np.array_equal(s.take_frame(), frame), "tracking off: output != input"
+        x0, y0 = 1901, 1003
+        runner = CxxRunner(s)
+        runner.run(driver.check_config(p))
+        runner.run(driver.configure(x0, y0, 64, 64))
+
+        # the capture takes the next frame that starts after the command has
+        # reached the core: a few idle clocks before it, then full rate again
+        lead = idle.copy()
+        lead[0] = 1000
+
+        def feed(op):
+            if op.cause == "patch_done":
+                s.push_beats(data, flags, lead)
+
+        patch = runner.run(driver.capture_patch(p), before_wait=feed)
+        np.testing.assert_array_equal(patch, FixedTracker(p).patch(frame, x0, y0))
+        s.run_until_frames_out(2, 2 * s.frame_clocks)
+        assert np.array_equal(s.take_frame(), frame), "capture frame: output != input"
+        c = s.counters()
+        assert c["stalls"] == 0, f"tready fell for {c['stalls']} clocks at full rate"
+        assert c["stream_errors"] == 0 and c["sink_errors"] == 0, c
+
+
 def test_source_follows_the_raster(sim, rng):
     frame = rng.integers(0, 256, (720, 1280, 3), dtype=np.uint8)
     sim.queue_frame(frame)
