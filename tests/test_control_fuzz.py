@@ -216,6 +216,10 @@ def test_video_wrapped_box_position():
     assert rep.wrapped >= 1
     rep = _check(data, flags, out, BoxChoice("maybe", [(6, 4, 1)], [RED], [(17, 4, True)]))
     assert rep.wrapped == 0 and rep.failures == []
+    # nothing visible: a centre outside fits as well as one inside, which wins
+    rep = _check(data, flags, _out(data), BoxChoice("on", [(60, 60, 2)], [RED],
+                                                    [(1534, 155, False), (6, 0, False)]))
+    assert rep.wrapped == 0 and rep.failures == []
 
 
 @pytest.mark.parametrize("lost, ok", [(0, True), (5, True), (6, False)])

@@ -101,7 +101,7 @@ class Runner:
         self.reset_words = {n: by_name(n, regmap).reset for n in _RW}
         self.timeline = {n: [(0, w)] for n, w in self.reset_words.items()}   # (clock, word)
         self.box_ok = [(0, 1)]         # (clock, value) of the top level's box gate
-        self.positions = [(0, 0, 0)]   # (clock, x, y): positions the tracker had
+        self.positions = [(0, 0, 0)]   # (clock, x, y): POSITION read, (0, 0) at resets
         self.init_raw = []             # (clock, x, y) INIT_POS written
         self.pos_obs = []              # (clock, x, y, kind[, w, h]) for the coordinate checks
         self.sizes = []                # (clock, w, h) FRAME_SIZE read
@@ -281,7 +281,6 @@ class Runner:
             elif reg == "INIT_POS":
                 f = regs.unpack("INIT_POS", back)
                 self.init_raw.append((t, f["x"], f["y"]))
-                self.positions.append((t, f["x"], f["y"]))
 
     # -- the observer -------------------------------------------------------------------------
     def service(self):

@@ -87,12 +87,16 @@ def _chooser(run, sizes):
                    (regs.unpack("BOX_COLOUR", w)
                     for w in _values(run.timeline["BOX_COLOUR"], lo, hi))]
         since = max([r for r in reset_ts if r <= t], default=0)
-        inits = {(x, y) for c, x, y in run.init_raw if since <= c <= t}
+        # positions the tracker had by then: INIT_POS written before the
+        # start of frame, POSITION read up to the handler's latency after it
+        inits = [(c, x, y) for c, x, y in run.init_raw if since <= c <= hi]
+        reads = [(c, x, y) for c, x, y in run.positions if since <= c <= t + _POS_SLACK]
+        raw = {(x, y) for c, x, y in inits}
         seen, pos = set(), []
-        for c, x, y in reversed(run.positions):
-            if since <= c <= t + _POS_SLACK and (x, y) not in seen:
+        for c, x, y in sorted(inits + reads, reverse=True):
+            if (x, y) not in seen:
                 seen.add((x, y))
-                pos.append((x, y, (x, y) in inits or sizes.inside(t, x, y)))
+                pos.append((x, y, (x, y) in raw or sizes.inside(t, x, y)))
         return BoxChoice(state, params, colours, pos)
 
     return choose

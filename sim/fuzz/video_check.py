@@ -145,11 +145,18 @@ def _check_frame(fr, choice, rep, where):
     if changed:
         c = _colour_of(fr)
         colours = [c] if c is not None and c in colours else []
+    # of the boxes that fit, one that is no wrapped coordinate if there is
+    # one (a large box on a small frame fits many centres)
+    outside = None
     for colour in colours:
         for bw, bh, t in choice.params:
             for bx, by, ok_out in choice.positions[:_MAX_CANDIDATES]:
                 if fr.fits((bx, by, bw, bh, t), colour):
-                    return (bx, by, ok_out)
+                    if ok_out or (0 <= bx < fr.width and 0 <= by < fr.lines):
+                        return (bx, by, True)
+                    outside = outside or (bx, by, False)
+    if outside is not None:
+        return outside
     if not changed and choice.state == "on" and not choice.positions:
         return None
     rep.fail(f"{where}: {int(fr.chg.sum())} changed pixels (bbox {fr.bbox}) are no box of "
