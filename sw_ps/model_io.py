@@ -12,7 +12,7 @@ import numpy as np
 
 from rtl.spec import layout
 from . import regs
-from .ops import BramRead, BramWrite, DriverError, RegRead, RegWrite, WaitIrq
+from .ops import BramRead, BramWrite, DriverError, RegRead, RegWrite, WaitIrq, run_sequence
 
 __all__ = ["BramBus", "CoefBramModel", "PatchBramModel", "ModelRunner", "model_buses"]
 
@@ -206,12 +206,4 @@ class ModelRunner:
         ``before_wait(op)`` is called at every :class:`WaitIrq` before it is
         carried out: where a bench lets the PL act (e.g. feeds a frame).
         """
-        value = None
-        try:
-            while True:
-                op = seq.send(value)
-                if isinstance(op, WaitIrq) and before_wait is not None:
-                    before_wait(op)
-                value = self.do(op)
-        except StopIteration as stop:
-            return stop.value
+        return run_sequence(seq, self.do, before_wait)

@@ -21,7 +21,7 @@ from dataclasses import asdict, dataclass, field
 
 from . import regs
 
-__all__ = ["RegRead", "RegWrite", "BramRead", "BramWrite", "WaitIrq", "DriverError",
+__all__ = ["RegRead", "RegWrite", "BramRead", "BramWrite", "WaitIrq", "DriverError", "run_sequence",
            "FrameResult", "PORTS", "IRQ_CAUSES"]
 
 #: The two BRAM controllers the PS reaches.
@@ -145,3 +145,22 @@ class FrameResult:
     def as_dict(self):
         """JSON-ready fields."""
         return asdict(self)
+
+
+def run_sequence(seq, do, before_wait=None):
+    """Run driver sequence ``seq`` to its end with ``do(op)`` carrying out
+    each op; returns the sequence's value. The loop of every synchronous
+    runner (:class:`sw_ps.model_io.ModelRunner`, the C++ harness's).
+
+    ``before_wait(op)`` is called at every :class:`WaitIrq` before it is
+    carried out: where a bench lets the PL act (e.g. feeds a frame).
+    """
+    value = None
+    try:
+        while True:
+            op = seq.send(value)
+            if isinstance(op, WaitIrq) and before_wait is not None:
+                before_wait(op)
+            value = do(op)
+    except StopIteration as stop:
+        return stop.value

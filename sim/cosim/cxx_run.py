@@ -27,7 +27,7 @@ from sim.cosim.checks import BOX_RGB, BOX_THICKNESS, box_for, h_mismatches
 from sim.cosim.cxx_sim import TIMEOUT, CxxSim
 from sim.cosim.rtl_run import RtlStep, check_frame_size
 from sw_ps import driver, regs
-from sw_ps.ops import BramRead, BramWrite, DriverError, RegRead, RegWrite, WaitIrq
+from sw_ps.ops import BramRead, BramWrite, DriverError, RegRead, RegWrite, WaitIrq, run_sequence
 
 __all__ = ["CxxRunner", "CxxBench", "CxxTracker", "run_system_cxx", "run_rtl_cxx",
            "failures"]
@@ -88,15 +88,7 @@ class CxxRunner:
         ``before_wait(op)`` is called at every :class:`WaitIrq` before the
         wait: where the bench hands the PL the frame it is to act on.
         """
-        value = None
-        try:
-            while True:
-                op = seq.send(value)
-                if isinstance(op, WaitIrq) and before_wait is not None:
-                    before_wait(op)
-                value = self.do(op)
-        except StopIteration as stop:
-            return stop.value
+        return run_sequence(seq, self.do, before_wait)
 
 
 class CxxBench:
