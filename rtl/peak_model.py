@@ -23,7 +23,8 @@ import math
 
 import numpy as np
 
-__all__ = ["peak_model", "displacement", "psr_model", "exclusion_index"]
+__all__ = ["peak_model", "displacement", "psr_model", "exclusion_index", "subpixel_model",
+           "subpixel"]
 
 
 def peak_model(r):
@@ -78,3 +79,37 @@ def psr_model(r, py, px, params):
     else:
         psr = min((num << params.psr_frac) // math.isqrt(D), top)
     return psr, dict(n=n, T1=T1, T2=T2, num=num, D=D, peak=peak)
+
+
+def subpixel_model(a, b, c, frac):
+    """Offset of a parabola's vertex through ``(-1, a), (0, b), (1, c)``,
+    ``b`` the peak, in units of ``2**-frac`` window pixels.
+
+    The vertex is at ``(c - a) / (2 d)`` with ``d = 2b - a - c``; since ``b``
+    is the largest of the three, ``|c - a| <= d`` and the offset lies in
+    ``[-1/2, 1/2]``. Rounded half away from zero through one unsigned
+    division, as the PL computes it::
+
+        q = ((|c - a| << frac) + d) // (2 d),   sign of (c - a)
+
+    ``d <= 0`` (a flat top) gives 0. The result is in ``[-2**(frac-1),
+    2**(frac-1)]``.
+    """
+    a, b, c = int(a), int(b), int(c)
+    d = 2 * b - a - c
+    n = c - a
+    if d <= 0 or n == 0:
+        return 0
+    q = ((abs(n) << frac) + d) // (2 * d)
+    return q if n > 0 else -q
+
+
+def subpixel(r, py, px, params):
+    """``(sx, sy)``: the sub-pixel offsets of the peak of response ``r`` at
+    ``(py, px)`` along x and y, from its circular neighbours
+    (:func:`subpixel_model`, ``params.subpix_frac`` fractional bits)."""
+    h, w = r.shape
+    b = r[py, px]
+    sx = subpixel_model(r[py, (px - 1) % w], b, r[py, (px + 1) % w], params.subpix_frac)
+    sy = subpixel_model(r[(py - 1) % h, px], b, r[(py + 1) % h, px], params.subpix_frac)
+    return sx, sy

@@ -183,6 +183,14 @@ class FixedParams:
         Fractional bits of the PSR output (unsigned, ``psr_width`` bits):
         ``PSR`` and ``PSR_THRESHOLD`` count in units of ``1 / psr_scale``.
     psr_width : int
+    decim_max : int
+        Largest log2 of the sampling step (the size-adaptive window): the
+        front end can average ``2**k x 2**k`` frame pixels into one window
+        pixel for ``k = 0 .. decim_max`` (``INIT_POS.decim``). Sets the width
+        of the front end's cell accumulators.
+    subpix_frac : int
+        Fractional bits of the sub-pixel peak offset (a 3-point parabola per
+        axis, in window pixels, :func:`rtl.peak_model.subpixel_model`).
     """
 
     win_w: int = 64
@@ -210,6 +218,8 @@ class FixedParams:
     psr_exclude: int = 11
     psr_frac: int = 16
     psr_width: int = 32
+    decim_max: int = 4
+    subpix_frac: int = 4
 
     def __post_init__(self):
         for name in ("win_w", "win_h"):
@@ -223,7 +233,8 @@ class FixedParams:
                     fft_width=(12, 32), twiddle_width=(8, 30), coef_width=(32, 64),
                     coef_frac=(16, 63), h_width=(32, 64), h_frac=(8, 62),
                     gauss_frac=(8, 40), eta_shift=(1, 8), psr_frac=(0, 24),
-                    psr_width=(8, 48), psr_exclude=(1, 63))
+                    psr_width=(8, 48), psr_exclude=(1, 63),
+                    decim_max=(0, 6), subpix_frac=(1, 8))
         for name, (lo, hi) in ints.items():
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or not lo <= v <= hi:

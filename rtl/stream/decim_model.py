@@ -1,0 +1,78 @@
+# SPDX-License-Identifier: BSD-2-Clause
+"""Bit-exact model of the size-adaptive sampling: box averaging by a
+power-of-two step.
+
+With ``k = INIT_POS.decim`` and ``s = 2**k``, the frame is cut into *cells*
+of ``s x s`` pixels on a grid aligned to multiples of ``s``: cell ``(v, u)``
+holds frame pixels ``x in [s*u, s*u + s)``, ``y in [s*v, s*v + s)``. A cell's
+value is the rounded mean of its grey pixels::
+
+    D[v, u] = (sum of the s*s grey values + (s*s >> 1)) >> (2*k)
+
+(half up; ``k = 0`` is the grey itself). Only whole cells exist: the
+decimated frame is ``(fh >> k) x (fw >> k)``, and the pixels of a partial
+cell at the right or bottom edge never reach a window. Every window the
+tracker reads at step ``s`` is cut from ``D`` with the edge replication of
+:mod:`rtl.stream.window_model`, centred on the cell ``(cx >> k, cy >> k)``
+that holds the full-resolution centre ``(cx, cy)``.
+
+Box averaging of aligned cells is the prefilter: each window pixel is the
+mean of exactly the pixels it stands for, so nothing aliases beyond what a
+box filter passes, and it costs one adder per lane and a line of ``2W``
+column accumulators in the PL.
+"""
+
+import numpy as np
+
+from .window_model import extract_window
+
+__all__ = ["decimate", "decimated_size", "cell_of", "decimated_window", "check_decim"]
+
+
+def check_decim(k, decim_max):
+    """``k`` as an int in ``0..decim_max``, or ``ValueError``."""
+    if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or not 0 <= int(k) <= decim_max:
+        raise ValueError(f"decim={k!r} must be an int in 0..{decim_max}")
+    return int(k)
+
+
+def decimated_size(fw, fh, k):
+    """``(fw >> k, fh >> k)``: the whole cells of a ``fw x fh`` frame."""
+    return fw >> k, fh >> k
+
+
+def cell_of(x, k):
+    """The cell (column or row) holding full-resolution coordinate ``x``."""
+    return int(x) >> k
+
+
+def decimate(grey, k):
+    """Cell means of a grey image, bit-exact with the front end.
+
+    Parameters
+    ----------
+    grey : numpy.ndarray, shape (fh, fw)
+        Unsigned grey (uint8 or uint16), as :func:`rtl.stream.grey_model.grey_model`.
+    k : int
+        log2 of the step, ``>= 0``.
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(fh >> k, fw >> k)``, the dtype of ``grey``.
+    """
+    if grey.ndim != 2:
+        raise ValueError(f"grey must be 2-D, got shape {grey.shape}")
+    if k == 0:
+        return grey
+    s = 1 << k
+    dw, dh = decimated_size(grey.shape[1], grey.shape[0], k)
+    if dw == 0 or dh == 0:
+        raise ValueError(f"a {grey.shape[1]}x{grey.shape[0]} frame has no whole {s}x{s} cell")
+    g = grey[:dh * s, :dw * s].astype(np.int64)
+    sums = g.reshape(dh, s, dw, s).sum(axis=(1, 3))
+    return ((sums + (s * s >> 1)) >> (2 * k)).astype(grey.dtype)
+
+
+def decimated_window(grey, cx, cy, k, w, h):
+    """The ``h x w`` window of cells centred on the cell of ``(cx, cy)``."""
+    return extract_window(decimate(grey, k), cell_of(cx, k), cell_of(cy, k), w, h)
