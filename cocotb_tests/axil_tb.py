@@ -36,7 +36,7 @@ P = cocotb_params()
 SEED = P.get("seed", 1)
 CONSTANTS = P.get("constants", {})
 #: Unmapped word addresses: holes in the map, past its end, the top of the window.
-HOLES = (0x01C, 0x04C, 0x05C, 0x060, 0x400, 0xFFC)
+HOLES = (0x01C, 0x04C, 0x068, 0x06C, 0x400, 0xFFC)
 
 
 @contextlib.contextmanager

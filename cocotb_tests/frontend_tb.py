@@ -10,7 +10,8 @@ taken (the front end must have latched the previous values). ``pos_x``,
 top row, follow a schedule of beats instead: each frame's values are put on
 the inputs just before its start of frame, and a segment may change them at
 the start of any of its lines; the reference is fed the values the front end
-saw on every beat.
+saw on every beat. ``pos_k`` (latched with them) stays 0 here: the sampling
+steps are checked against the reference in ``tests/rtl/stream``.
 
 Every output beat is compared with :class:`rtl.stream.frontend_model.FrontEndModel`
 (which also gives the counters and the big-window stream), and every good
@@ -186,14 +187,15 @@ async def position_taken_late(dut, timing):
         f = random_frame(tb.rng, fw, fh)
         c = controls_for(tb.prng, fw, fh, sof[:2], sof[2])
         return Segment(frame_lines(f), [c], frame=f, expect=expect,
-                       changes={y: dict(pos_x=v[0], pos_y=v[1], capture=v[2])
+                       changes={y: dict(pos_x=v[0], pos_y=v[1], pos_k=0, capture=v[2])
                                 for y, v in changes.items()})
 
     def at(x, top, cap=1):
         return (x, top + H, cap)      # centre whose window's top row is `top`
 
     def want(v=None):
-        return dict(pos_x=v[0], pos_y=v[1], capture=v[2]) if v else dict.fromkeys(LINE_FIELDS, 0)
+        return (dict(pos_x=v[0], pos_y=v[1], pos_k=0, capture=v[2]) if v
+                else dict.fromkeys(LINE_FIELDS, 0))
 
     segs = [
         # result ready at line 30, window top row 40: captured, new centre

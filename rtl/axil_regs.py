@@ -98,7 +98,7 @@ def config_constants(params=None):
         raise TypeError(f"params={params!r} must be a FixedParams")
     return {"CONFIG": {"log2_win_w": ilog2(params.win_w), "log2_win_h": ilog2(params.win_h),
                        "fft_width": params.fft_width, "coef_width": params.coef_width,
-                       "grey_bits": params.grey_bits}}
+                       "grey_bits": params.grey_bits, "decim_max": params.decim_max}}
 
 
 class AxiLiteRegs(wiring.Component):

@@ -37,7 +37,7 @@ tracking read of Hc and never concurrently with it (one sequencer): it
 cannot be torn, so it is not double-buffered.
 """
 
-from amaranth import Cat, Module, Mux, Signal, signed
+from amaranth import Cat, Const, Module, Mux, Signal, signed
 from amaranth.lib import stream, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
@@ -46,6 +46,7 @@ from .cmul import CorrelationMultiplier
 from .coef_store import CoefStore
 from .fft.fft2d import FFT2D
 from .spec.params import X_WIDTH, Y_WIDTH, FixedParams
+from .spec.regmap import COAST_RATE_WIDTH, DECIM_WIDTH, VELOCITY_WIDTH
 from .stream import widthconv
 from .patch_store import PatchStore
 from .peak import PeakPsr
@@ -109,14 +110,17 @@ class TrackerCore(wiring.Component):
             "in_sync": In(1),
             # to the video front end
             "capture": Out(1),
-            "pos_x": Out(X_WIDTH), "pos_y": Out(Y_WIDTH),
+            "pos_x": Out(X_WIDTH), "pos_y": Out(Y_WIDTH), "pos_k": Out(DECIM_WIDTH),
             # control (registers)
             "operate": In(1), "track": In(1), "update": In(1),
             "cmd_capture_patch": In(1), "cmd_h_from_ps": In(1), "cmd_start_at_init": In(1),
-            "init_x": In(X_WIDTH), "init_y": In(Y_WIDTH),
+            "init_x": In(X_WIDTH), "init_y": In(Y_WIDTH), "init_k": In(DECIM_WIDTH),
             "psr_threshold": In(p.psr_width),
+            "coast_threshold": In(p.psr_width), "coast_rate": In(COAST_RATE_WIDTH),
             # status (registers)
             "busy": Out(1), "patch_ready": Out(1), "h_ready": Out(1), "updated": Out(1),
+            "coasting": Out(1),
+            "vel_x": Out(signed(VELOCITY_WIDTH)), "vel_y": Out(signed(VELOCITY_WIDTH)),
             "peak": Out(signed(p.fft_width)), "psr": Out(p.psr_width), "cycles": Out(32),
             "ev_frame_done": Out(1), "ev_patch_done": Out(1), "ev_h_done": Out(1),
             "ev_fft_overflow": Out(1), "ev_cmul_overflow": Out(1), "ev_coef_saturated": Out(1),
@@ -165,17 +169,23 @@ class TrackerCore(wiring.Component):
         pos_y = Signal(signed(COORD))
         cap_x = Signal(signed(COORD))    # position the captured big window is centred on
         cap_y = Signal(signed(COORD))
+        pos_k = Signal(DECIM_WIDTH)      # log2 of the sampling step (cells of 2^k pixels)
+        cap_k = Signal(DECIM_WIDTH)
         fw = Signal(FW_WIDTH)
         fh = Signal(FH_WIDTH)
-        m.d.comb += [self.pos_x.eq(pos_x), self.pos_y.eq(pos_y)]
+        m.d.comb += [self.pos_x.eq(pos_x), self.pos_y.eq(pos_y), self.pos_k.eq(pos_k)]
         # the size of the last complete frame (the front end's) is the only
         # one the core can know; a capture is asked for only when it is
         # known (see `want`), so fw and fh are never 0 and no clamp wraps
         with m.If(self.big.valid & self.big.payload.first):
-            m.d.sync += [cap_x.eq(pos_x), cap_y.eq(pos_y), fw.eq(self.frame_w), fh.eq(self.frame_h)]
+            m.d.sync += [cap_x.eq(pos_x), cap_y.eq(pos_y), cap_k.eq(pos_k),
+                         fw.eq(self.frame_w), fh.eq(self.frame_h)]
         idle = Signal()          # the sequencer waits and no frame is waiting for it
         init_pending = Signal()  # start_at_init waits for the core to be idle
-        self._position_control(m, pos_x, pos_y, idle, init_pending)
+        # a step with no whole cell in the frame (rtl/position_model.fit_decim)
+        no_cell = Signal()
+        m.d.comb += no_cell.eq(((self.frame_w >> pos_k) == 0) | ((self.frame_h >> pos_k) == 0))
+        self._position_control(m, pos_x, pos_y, pos_k, no_cell, idle, init_pending)
 
         # -- stream routing -------------------------------------------------------
         in_sel = Signal()        # FFT input: 0 preprocessor, 1 correlation multiplier
@@ -224,14 +234,31 @@ class TrackerCore(wiring.Component):
         with m.If(counting):
             m.d.sync += cyc.eq(cyc + 1)
 
+        # the reader and the big window work on cells of 2^cap_k pixels
+        # (rtl/stream/decim_model.py): centres are the cells of the
+        # full-resolution positions, the frame has fw >> k whole cells
         def start_reader(cx, cy, patch=0):
-            m.d.comb += [rd.start.eq(1), rd.cx.eq(cx), rd.cy.eq(cy), rd.bx.eq(cap_x - W),
-                         rd.by.eq(cap_y - H), rd.fw.eq(fw), rd.fh.eq(fh), rd.patch.eq(patch)]
+            m.d.comb += [rd.start.eq(1), rd.cx.eq(cx >> cap_k), rd.cy.eq(cy >> cap_k),
+                         rd.bx.eq((cap_x >> cap_k) - W), rd.by.eq((cap_y >> cap_k) - H),
+                         rd.fw.eq(fw >> cap_k), rd.fh.eq(fh >> cap_k), rd.patch.eq(patch)]
 
         patch_idx = Signal(range(p.patch_w * p.patch_h))
         fft_in_last = fft.i.valid & fft.i.ready & fft.i.payload.last
         fft_out_last = fft.o.valid & fft.o.ready & fft.o.payload.last
         thr_ok = (self.psr_threshold == 0) | (pk.psr >= self.psr_threshold)
+        peak_x = self._new_coordinate(m, "peak_x", cap_x, cap_k, pk.dx, pk.sub_x)
+        peak_y = self._new_coordinate(m, "peak_y", cap_y, cap_k, pk.dy, pk.sub_y)
+        # occlusion hold: below COAST_THRESHOLD the window coasts at the
+        # smoothed velocity and the filter is left alone
+        coast = Signal()
+        m.d.comb += coast.eq((self.coast_threshold != 0) & (pk.psr < self.coast_threshold))
+        f = p.subpix_frac
+        coast_x = cap_x + ((self.vel_x + (1 << (f - 1))) >> f)
+        coast_y = cap_y + ((self.vel_y + (1 << (f - 1))) >> f)
+        coasting = Signal()      # this frame coasts (set with new_x/new_y)
+
+        vel_x_next = self._velocity(m, "vel_x", self.vel_x, new_x - cap_x)
+        vel_y_next = self._velocity(m, "vel_y", self.vel_y, new_y - cap_y)
 
         with m.FSM(name="seq") as seq:
             with m.State("IDLE"):
@@ -262,13 +289,13 @@ class TrackerCore(wiring.Component):
                 with m.If(fft_out_last & (out_sel == OUT_CMUL)):
                     m.d.sync += out_sel.eq(OUT_PEAK)
                 with m.If(pk.done):
-                    nx = Mux(self.track, cap_x + pk.dx, cap_x)
-                    ny = Mux(self.track, cap_y + pk.dy, cap_y)
+                    nx = Mux(self.track, Mux(coast, coast_x, peak_x), cap_x)
+                    ny = Mux(self.track, Mux(coast, coast_y, peak_y), cap_y)
                     cx = Mux(nx < 0, 0, Mux(nx >= fw, fw - 1, nx))
                     cy = Mux(ny < 0, 0, Mux(ny >= fh, fh - 1, ny))
                     m.d.sync += [new_x.eq(cx), new_y.eq(cy), self.peak.eq(pk.peak),
-                                 self.psr.eq(pk.psr)]
-                    with m.If(self.update & thr_ok):
+                                 self.psr.eq(pk.psr), coasting.eq(coast)]
+                    with m.If(self.update & thr_ok & ~coast):
                         m.d.sync += [do_update.eq(1), in_sel.eq(0), out_sel.eq(OUT_UPD)]
                         m.d.comb += up.start_update.eq(1)
                         start_reader(cx, cy)
@@ -302,7 +329,9 @@ class TrackerCore(wiring.Component):
                     m.next = "IDLE"
             with m.State("FINISH"):
                 m.d.sync += [pos_x.eq(new_x), pos_y.eq(new_y), self.updated.eq(do_update),
-                             self.cycles.eq(cyc), counting.eq(0)]
+                             self.coasting.eq(coasting), self.cycles.eq(cyc), counting.eq(0)]
+                with m.If(self.track & ~coasting):
+                    m.d.sync += [self.vel_x.eq(vel_x_next), self.vel_y.eq(vel_y_next)]
                 m.d.comb += self.ev_frame_done.eq(1)
                 m.next = "IDLE"
         # a command sent while busy is kept (set after the FSM: a new one
@@ -316,7 +345,8 @@ class TrackerCore(wiring.Component):
             idle.eq(seq.ongoing("IDLE") & ~captured),
             self.busy.eq(~idle | init_pending | h_pending),
             want.eq((self.operate | patch_pending) & self.in_sync & (self.frame_w != 0)
-                    & (self.frame_h != 0) & (pos_x < self.frame_w) & (pos_y < self.frame_h)),
+                    & (self.frame_h != 0) & (pos_x < self.frame_w) & (pos_y < self.frame_h)
+                    & ~no_cell),
             self.capture.eq(~self.busy & want),
         ]
         self._overrun(m, want)
@@ -337,18 +367,52 @@ class TrackerCore(wiring.Component):
         ]
         return m
 
-    def _position_control(self, m, pos_x, pos_y, idle, init_pending):
-        """start_at_init (kept until idle), the clamp of the position into
-        the frame while idle, and the frame size change event."""
+    def _new_coordinate(self, m, name, c, k, d, sub):
+        """The new full-resolution coordinate of a peak at ``d`` cells plus
+        ``sub`` (Q.subpix_frac cells) from the cell of ``c`` at step ``2^k``,
+        before the frame clamp (:func:`rtl.position_model.new_coordinate`)."""
+        f = self.params.subpix_frac
+        t = Signal(signed(COORD + f + 1), name=f"{name}_t")   # Q.f full-resolution pixels
+        v = Signal(signed(COORD + 1), name=name)
+        # the cell's middle (2^k - 1) / 2 in Q.f is (2^k - 1) << (f - 1)
+        last = Signal(COORD, name=f"{name}_last")    # 2^k - 1
+        m.d.comb += [
+            t.eq(((d << f) + sub) << k),
+            last.eq((Const(1, COORD) << k) - 1),
+            v.eq(((c >> k) << k) + ((t + (last << (f - 1)) + (1 << (f - 1))) >> f)),
+        ]
+        return v
+
+    def _velocity(self, m, name, v, moved):
+        """The smoothed velocity after a frame that moved ``moved`` pixels,
+        saturated (:func:`rtl.position_model.velocity_update`)."""
+        f = self.params.subpix_frac
+        e = Signal(signed(COORD + f + 2), name=f"{name}_err")
+        nv = Signal(signed(COORD + f + 3 + COAST_RATE_WIDTH), name=f"{name}_next")
+        top = (1 << (VELOCITY_WIDTH - 1)) - 1
+        m.d.comb += [e.eq((moved << f) - v),
+                     nv.eq(v + ((e * self.coast_rate) >> COAST_RATE_WIDTH))]
+        return Mux(nv > top, top, Mux(nv < -top - 1, -top - 1, nv))
+
+    def _position_control(self, m, pos_x, pos_y, pos_k, no_cell, idle, init_pending):
+        """start_at_init (kept until idle), the clamp of the position and
+        of the sampling step into the frame while idle, and the frame size
+        change event."""
         fw, fh = self.frame_w, self.frame_h
         known = (fw != 0) & (fh != 0)
-        with m.If(idle & ~init_pending & known & ((pos_x >= fw) | (pos_y >= fh))):
+        # a step with no whole cell in the frame is lowered, one a clock
+        with m.If(idle & ~init_pending & known & ((pos_x >= fw) | (pos_y >= fh) | no_cell)):
             # INIT_POS outside the frame, or a position from a larger frame
             m.d.sync += [pos_x.eq(Mux(pos_x >= fw, fw - 1, pos_x)),
                          pos_y.eq(Mux(pos_y >= fh, fh - 1, pos_y))]
+            with m.If(no_cell):
+                m.d.sync += pos_k.eq(pos_k - 1)
             m.d.comb += self.ev_pos_clamped.eq(1)
         with m.If(idle & init_pending):
-            m.d.sync += [pos_x.eq(self.init_x), pos_y.eq(self.init_y), init_pending.eq(0)]
+            dmax = self.params.decim_max
+            m.d.sync += [pos_x.eq(self.init_x), pos_y.eq(self.init_y), init_pending.eq(0),
+                         self.vel_x.eq(0), self.vel_y.eq(0),
+                         pos_k.eq(Mux(self.init_k > dmax, dmax, self.init_k))]
         with m.If(self.cmd_start_at_init):
             m.d.sync += init_pending.eq(1)
         last_w = Signal.like(fw)

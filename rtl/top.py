@@ -67,7 +67,8 @@ class MosseTracker(wiring.Component):
         if not isinstance(p, FixedParams):
             raise TypeError(f"params must be FixedParams, got {type(p).__name__}")
         self.frontend = VideoFrontEnd(max_width=max_width, max_height=max_height,
-                                      win_w=p.win_w, win_h=p.win_h, grey_bits=p.grey_bits)
+                                      win_w=p.win_w, win_h=p.win_h, grey_bits=p.grey_bits,
+                                      decim_max=p.decim_max)
         self.core = TrackerCore(p)
         self.regs = AxiLiteRegs(registers(p), constants=config_constants(p))
         # the edge interfaces are the sub-components' own, flattened to
@@ -137,6 +138,7 @@ class MosseTracker(wiring.Component):
             core.frame_w.eq(fe.frame_w), core.frame_h.eq(fe.frame_h),
             core.sof.eq(fe.sof), core.in_sync.eq(fe.in_sync),
             fe.capture.eq(core.capture), fe.pos_x.eq(core.pos_x), fe.pos_y.eq(core.pos_y),
+            fe.pos_k.eq(core.pos_k),
             fe.grey_wr.eq(regs.grey_weights_r), fe.grey_wg.eq(regs.grey_weights_g),
             fe.grey_wb.eq(regs.grey_weights_b),
             fe.box_en.eq(regs.control_box_en & self._box_ok),
@@ -158,11 +160,17 @@ class MosseTracker(wiring.Component):
             core.cmd_h_from_ps.eq(regs.command_h_from_ps),
             core.cmd_start_at_init.eq(regs.command_start_at_init),
             core.init_x.eq(regs.init_pos_x), core.init_y.eq(regs.init_pos_y),
+            core.init_k.eq(regs.init_pos_decim),
             core.psr_threshold.eq(regs.psr_threshold_value),
+            core.coast_threshold.eq(regs.coast_threshold_value),
+            core.coast_rate.eq(regs.coast_rate),
+            regs.status_coasting.eq(core.coasting),
+            regs.velocity_x.eq(core.vel_x), regs.velocity_y.eq(core.vel_y),
             regs.status_busy.eq(core.busy), regs.status_patch_ready.eq(core.patch_ready),
             regs.status_h_ready.eq(core.h_ready), regs.status_in_sync.eq(fe.in_sync),
             regs.status_updated.eq(core.updated),
             regs.position_x.eq(core.pos_x), regs.position_y.eq(core.pos_y),
+            regs.position_decim.eq(core.pos_k),
             regs.frame_count_count.eq(fe.frame_count),
             regs.peak_value.eq(core.peak), regs.psr_value.eq(core.psr),
             regs.cycles_count.eq(core.cycles),

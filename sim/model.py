@@ -7,10 +7,15 @@ Per frame, with ``(cx, cy)`` the position the front end took for the frame
 (the tracker's last result, taken up to the line where the big window begins):
 
 1. grey of the window at ``(cx, cy)`` (clamped coordinates, ``rtl/stream``),
-   ``params.grey_bits`` wide;
+   ``params.grey_bits`` wide, sampled at the step ``2**k`` (``k = decim``):
+   each window pixel the rounded mean of a cell of ``2**k x 2**k`` frame
+   pixels (``rtl/stream/decim_model.py``), the window centred on the cell
+   of ``(cx, cy)``;
 2. preprocessing, 2-D FFT, ``P = F * Hc``, 2-D IFFT;
-3. peak (first maximum in raster order), wrapped displacement, PSR;
-4. with ``track``: new position ``clamp((cx, cy) + d)`` to the frame;
+3. peak (first maximum in raster order), wrapped displacement, its
+   sub-pixel offset (``rtl/peak_model.subpixel``), PSR;
+4. with ``track``: the new full-resolution position
+   (``rtl/position_model.new_coordinate``), clamped to the frame;
 5. with ``update`` and ``psr >= psr_threshold`` (a threshold of 0 always
    passes): the window at the new position is preprocessed and transformed,
    A and B are updated by shifts and ``Hc = A / (B + reg)`` is recomputed.
@@ -36,14 +41,18 @@ from rtl.cmul_model import cmul_model
 from rtl.fft.model import fft2d
 from rtl.spec.gauss import gauss_table
 from rtl.spec.params import FixedParams
-from rtl.peak_model import displacement, peak_model, psr_model
+from rtl.peak_model import displacement, peak_model, psr_model, subpixel
+from rtl.position_model import (clamp_decim, coast_coordinate, fit_decim, new_coordinate,
+                                velocity_update)
+from rtl.spec.regmap import COAST_RATE_RESET, COAST_RATE_WIDTH, VELOCITY_WIDTH
 from rtl.preproc_model import hann_table, log_lut, preprocess
-from rtl.stream.grey_model import check_weights, grey_model
-from rtl.stream.window_model import clamp_position, extract_window
+from rtl.stream.grey_model import check_weights
+from rtl.stream.decim_model import check_decim, window_cells
+from rtl.stream.window_model import clamp_position
 from rtl.update_model import divide_model, update_model
 from sim import kernel as ckernel
 from sw_ps.driver import psr_threshold_q
-from sw_ps.init import InitConfig, init_filter, quantise_ab
+from sw_ps.init import InitConfig, init_filter, quantise_ab, sampling_step
 from sw_ps.frames import box_at, box_centre, check_box, check_frame
 
 __all__ = ["FixedTracker", "StepResult", "Flags"]
@@ -75,6 +84,13 @@ class StepResult:
     updated: bool
     response: np.ndarray = field(repr=False, default=None)
     psr_frac: int = field(repr=False, default=FixedParams.psr_frac)
+    #: the sampling step's log2 (POSITION.decim) and the sub-pixel offsets
+    k: int = 0
+    sx: int = 0
+    sy: int = 0
+    #: STATUS.coasting and VELOCITY after the frame
+    coasting: bool = False
+    velocity: tuple = (0, 0)
 
     @property
     def psr_float(self):
@@ -143,7 +159,8 @@ class FixedTracker:
     a_re, a_im, b, h_re, h_im = _Coef(), _Coef(), _Coef(), _Coef(), _Coef()
 
     def __init__(self, params=None, *, psr_threshold=0.0, init_config=None,
-                 grey_weights=None, track=True, update=True, kernel=None):
+                 grey_weights=None, track=True, update=True, kernel=None,
+                 coast_threshold=0.0, coast_rate=COAST_RATE_RESET, adaptive=True):
         if not (kernel is None or isinstance(kernel, bool)):
             raise TypeError(f"kernel must be None, True or False, got {kernel!r}")
         if kernel and not ckernel.available():
@@ -157,6 +174,16 @@ class FixedTracker:
             raise ValueError(f"psr_threshold={psr_threshold!r} must be a number >= 0")
         p = self.params
         self.psr_threshold_q = psr_threshold_q(psr_threshold, p)
+        if not isinstance(coast_threshold, (int, float)) or coast_threshold < 0:
+            raise ValueError(f"coast_threshold={coast_threshold!r} must be a number >= 0")
+        self.coast_threshold_q = psr_threshold_q(coast_threshold, p)
+        if (not isinstance(coast_rate, int) or isinstance(coast_rate, bool)
+                or not 0 <= coast_rate < 1 << COAST_RATE_WIDTH):
+            raise ValueError(f"coast_rate={coast_rate!r} must be an int in "
+                             f"0..{(1 << COAST_RATE_WIDTH) - 1} (1/{1 << COAST_RATE_WIDTH})")
+        self.coast_rate = coast_rate
+        self.adaptive = bool(adaptive)
+        self.velocity = (0, 0)      # VELOCITY, Q.subpix_frac pixels a frame
         self.init_config = init_config or InitConfig()
         self.grey_weights = check_weights(grey_weights or p.grey_weights)
         self.track = bool(track)
@@ -166,6 +193,7 @@ class FixedTracker:
         self._g = gauss_table(p, half=True)
         self.flags = Flags()
         self.pos = None
+        self.decim = 0
         self.size = None
         self.frame_size = None
         self.last = None
@@ -176,8 +204,8 @@ class FixedTracker:
         """The grey patch the PL hands to the PS (``params.grey_bits`` wide:
         uint8 or uint16)."""
         p = self.params
-        rgb = extract_window(frame, cx, cy, p.patch_w, p.patch_h)
-        return grey_model(rgb, self.grey_weights, p.grey_bits)
+        return window_cells(frame, cx, cy, self.decim, p.patch_w, p.patch_h, self.grey_weights,
+                            p.grey_bits)
 
     def load_coefficients(self, a_re, a_im, b):
         """Take A and B as written by the PS; derive Hc."""
@@ -219,14 +247,22 @@ class FixedTracker:
         self.h_re, self.h_im, div0 = fn(c["a_re"], c["a_im"], c["b"], self.params)
         self.flags.div_by_zero |= div0
 
-    def init(self, frame, box):
-        """Initialise on ``box = (x, y, w, h)`` in ``frame``."""
+    def init(self, frame, box, decim=None):
+        """Initialise on ``box = (x, y, w, h)`` in ``frame``, at the sampling
+        step ``2**decim`` (None: :func:`sw_ps.init.sampling_step` of the box,
+        as the PS driver chooses it)."""
         check_frame(frame)
         check_box(box, frame.shape)
         fh, fw = frame.shape[:2]
         self.frame_size = (fw, fh)
         cx, cy = clamp_position(*box_centre(box), fw, fh)
         self.pos = (cx, cy)
+        self.velocity = (0, 0)
+        if decim is None:
+            # the PS driver is given the box size in whole pixels
+            decim = (sampling_step(int(round(box[2])), int(round(box[3])), self.params)
+                     if self.adaptive else 0)
+        self.decim = fit_decim(check_decim(decim, self.params.decim_max), fw, fh)
         self.size = (float(box[2]), float(box[3]))
         patch = self.patch(frame, cx, cy)
         a, b = init_filter(patch, self.params, self.init_config)
@@ -237,21 +273,26 @@ class FixedTracker:
 
     # -- control plane ---------------------------------------------------------
 
-    def start_at(self, x, y):
-        """COMMAND.start_at_init with INIT_POS ``(x, y)``: the position,
-        clamped to the last complete frame when its size is known (the PL
-        clamps it then, and sets FLAGS.pos_clamped if it moved)."""
+    def start_at(self, x, y, decim=0):
+        """COMMAND.start_at_init with INIT_POS ``(x, y, decim)``: the
+        position and step (above ``decim_max``: ``decim_max``), clamped to
+        the last complete frame when its size is known (the PL clamps them
+        then, and sets FLAGS.pos_clamped if either moved)."""
         self.pos = (int(x), int(y))
+        self.decim = clamp_decim(decim, self.params.decim_max)
+        self.velocity = (0, 0)
         if self.frame_size is not None:
             self._into_frame(*self.frame_size)
         return self.pos
 
     def _into_frame(self, fw, fh):
-        """Clamp the position into a ``fw x fh`` frame (FLAGS.pos_clamped if it moves)."""
+        """Clamp the position into a ``fw x fh`` frame, and the step to one
+        with a whole cell in it (FLAGS.pos_clamped if either moves)."""
         pos = clamp_position(*self.pos, fw, fh)
-        if pos != self.pos:
+        k = fit_decim(self.decim, fw, fh)
+        if pos != self.pos or k != self.decim:
             self.flags.pos_clamped = True
-            self.pos = pos
+            self.pos, self.decim = pos, k
 
     def _frame_complete(self, fw, fh):
         """The frame's size is known at its end: a change is flagged and the
@@ -265,8 +306,8 @@ class FixedTracker:
 
     def _window(self, frame, cx, cy):
         p = self.params
-        rgb = extract_window(frame, cx, cy, p.win_w, p.win_h)
-        return grey_model(rgb, self.grey_weights, p.grey_bits)
+        return window_cells(frame, cx, cy, self.decim, p.win_w, p.win_h, self.grey_weights,
+                            p.grey_bits)
 
     def _spectrum(self, frame, cx, cy):
         x, st = preprocess(self._window(frame, cx, cy), self.params, self._lut, self._hann)
@@ -298,17 +339,30 @@ class FixedTracker:
         py, px, peak = peak_model(r)
         psr, _ = psr_model(r, py, px, p)
         dx, dy = displacement(px, py, p)
-        if self.track:
-            cx, cy = clamp_position(cx + dx, cy + dy, kw, kh)
+        sx, sy = subpixel(r, py, px, p)
+        k, f = self.decim, p.subpix_frac
+        coasting = self.coast_threshold_q != 0 and psr < self.coast_threshold_q
+        x0, y0 = cx, cy
+        if self.track and coasting:
+            vx, vy = self.velocity
+            cx, cy = clamp_position(coast_coordinate(cx, vx, f), coast_coordinate(cy, vy, f),
+                                    kw, kh)
+        elif self.track:
+            cx, cy = clamp_position(new_coordinate(cx, k, dx, sx, f),
+                                    new_coordinate(cy, k, dy, sy, f), kw, kh)
+            self.velocity = tuple(
+                velocity_update(v, c1 - c0, self.coast_rate, f, COAST_RATE_WIDTH, VELOCITY_WIDTH)
+                for v, c0, c1 in zip(self.velocity, (x0, y0), (cx, cy)))
         updated = False
-        if self.do_update and psr >= self.psr_threshold_q:
+        if self.do_update and psr >= self.psr_threshold_q and not coasting:
             fr, fi = self._spectrum(frame, cx, cy)
             self._update(fr, fi)
             self._divide()
             updated = True
         self.pos = (cx, cy)
         self._frame_complete(fw, fh)
-        self.last = StepResult(cx, cy, dx, dy, peak, psr, updated, r, psr_frac=self.params.psr_frac)
+        self.last = StepResult(cx, cy, dx, dy, peak, psr, updated, r, psr_frac=p.psr_frac, k=k,
+                               sx=sx, sy=sy, coasting=coasting, velocity=self.velocity)
         return self.last
 
     def update(self, frame):

@@ -30,8 +30,9 @@ Examples
 
 from rtl.spec import layout
 from rtl.spec.params import FixedParams, ilog2
+from rtl.spec.regmap import COAST_RATE_RESET
 from . import regs
-from .init import InitConfig, init_filter, quantise_ab
+from .init import InitConfig, init_filter, quantise_ab, sampling_step
 from .model_io import ModelRunner
 from .ops import (IRQ_CAUSES, BramRead, BramWrite, DriverError, FrameResult, RegRead, RegWrite,
                   WaitIrq)
@@ -39,7 +40,7 @@ from .ops import (IRQ_CAUSES, BramRead, BramWrite, DriverError, FrameResult, Reg
 __all__ = ["modify_reg", "expect_irq", "check_config", "configure", "read_patch",
            "write_coefficients", "read_coefficients", "compute_ab", "capture_patch", "load_h",
            "initialise", "start_tracking", "read_result", "recover", "psr_threshold_q",
-           "wait_idle", "recovery_action", "PsDriver", "COEF_PARTS", "RECOVERY", "ERROR_FLAGS"]
+           "wait_idle", "recovery_action", "check_decim", "PsDriver", "COEF_PARTS", "RECOVERY", "ERROR_FLAGS"]
 
 #: Every part of the coefficient BRAM (A, B written by the PS; Hc by the PL).
 COEF_PARTS = (layout.PART_A_RE, layout.PART_A_IM, layout.PART_B, layout.PART_H_RE,
@@ -189,17 +190,26 @@ def check_config(params=None):
     cfg = yield RegRead("CONFIG")
     want = dict(log2_win_w=ilog2(params.win_w), log2_win_h=ilog2(params.win_h),
                 fft_width=params.fft_width, coef_width=params.coef_width,
-                grey_bits=params.grey_bits)
+                grey_bits=params.grey_bits, decim_max=params.decim_max)
     if cfg != want:
         raise DriverError(f"the bitstream's CONFIG {cfg} is not the driver's {want}")
     return cfg
 
 
-def configure(x, y, box_w, box_h, thickness=2):
-    """Initial position, box and interrupt enables (every cause)."""
+def check_decim(decim, params=None):
+    """``decim`` as an int in ``0..params.decim_max``, or ``ValueError``."""
+    top = _params(params).decim_max
+    if not isinstance(decim, int) or isinstance(decim, bool) or not 0 <= decim <= top:
+        raise ValueError(f"decim={decim!r} must be an int in 0..{top} (CONFIG.decim_max)")
+    return decim
+
+
+def configure(x, y, box_w, box_h, thickness=2, decim=0, params=None):
+    """Initial position and sampling step (``INIT_POS``), box and interrupt
+    enables (every cause)."""
     if not isinstance(thickness, int) or not 1 <= thickness <= 4:
         raise ValueError(f"thickness={thickness!r} must be 1..4 pixels")
-    yield RegWrite("INIT_POS", dict(x=x, y=y))
+    yield RegWrite("INIT_POS", dict(x=x, y=y, decim=check_decim(decim, params)))
     yield RegWrite("BOX_SIZE", dict(w=box_w, h=box_h, thickness=thickness - 1))
     yield RegWrite("IRQ_ENABLE", {cause: 1 for cause in IRQ_CAUSES})
 
@@ -232,8 +242,13 @@ def load_h(a_re, a_im, b, params=None):
     yield from expect_irq("h_done")
 
 
-def initialise(x, y, box_w, box_h, params=None, config=None, thickness=2):
+def initialise(x, y, box_w, box_h, params=None, config=None, thickness=2, decim=None):
     """The whole initialisation: check, configure, capture, compute A and B, load Hc.
+
+    ``decim`` is the sampling step's log2 (``INIT_POS.decim``); None
+    chooses it from the box (:func:`sw_ps.init.sampling_step`), so that the
+    target fills the window whatever its size. The patch the PS reads is in
+    cells of that step.
 
     Returns
     -------
@@ -244,16 +259,23 @@ def initialise(x, y, box_w, box_h, params=None, config=None, thickness=2):
     """
     params = _params(params)
     yield from check_config(params)
-    yield from configure(x, y, box_w, box_h, thickness)
+    if decim is None:
+        decim = sampling_step(box_w, box_h, params)
+    yield from configure(x, y, box_w, box_h, thickness, decim, params)
     patch = yield from capture_patch(params)
     coefs = compute_ab(patch, params, config)
     yield from load_h(*coefs, params)
     return patch, coefs
 
 
-def start_tracking(psr_threshold=0, track=True, update=True, box=True):
-    """PSR gate (the raw register word, see :func:`psr_threshold_q`) and the control flags."""
+def start_tracking(psr_threshold=0, track=True, update=True, box=True, coast_threshold=0,
+                   coast_rate=COAST_RATE_RESET):
+    """PSR gate and occlusion hold (raw register words, see
+    :func:`psr_threshold_q`; a coast threshold of 0 never coasts), the
+    velocity's smoothing (``COAST.rate``, 1/16) and the control flags."""
     yield RegWrite("PSR_THRESHOLD", dict(value=psr_threshold))
+    yield RegWrite("COAST_THRESHOLD", dict(value=coast_threshold))
+    yield RegWrite("COAST", dict(rate=coast_rate))
     yield from modify_reg("CONTROL", operate=1, track=int(track), update=int(update),
                           box_en=int(box))
 
@@ -267,8 +289,11 @@ def read_result(frames=3):
     cycles = yield RegRead("CYCLES")
     flags = yield RegRead("FLAGS")
     status = yield RegRead("STATUS")
+    vel = yield RegRead("VELOCITY")
     yield RegWrite("IRQ_STATUS", dict(frame_done=1))
-    return FrameResult(cx=pos["x"], cy=pos["y"], peak=peak["value"], psr=psr["value"],
+    return FrameResult(cx=pos["x"], cy=pos["y"], decim=pos["decim"], peak=peak["value"],
+                       psr=psr["value"], coasting=bool(status["coasting"]),
+                       velocity=(vel["x"], vel["y"]),
                        cycles=cycles["count"], updated=bool(status["updated"]), flags=flags)
 
 

@@ -34,7 +34,7 @@ from rtl.stream.grey_model import check_grey, grey_units
 from .float_ref import fft_scaled, gauss_canvas, preprocess_float
 
 __all__ = ["InitConfig", "init_filter", "init_from_grey", "quantise", "quantise_ab",
-           "dequantise"]
+           "dequantise", "sampling_step", "WINDOW_PER_TARGET"]
 
 
 class InitConfig:
@@ -82,6 +82,26 @@ class InitConfig:
             m[1, 2] += ty
             out.append(m)
         return out
+
+
+#: The window side a target should fill, relative to the target's
+#: geometric mean size: a little padding (float what-if runs of issue 14:
+#: 2-2.5x as in KCF/DSST drifted with the background; 1.25x tracked best).
+WINDOW_PER_TARGET = 1.25
+
+
+def sampling_step(box_w, box_h, params=None):
+    """``INIT_POS.decim`` for a target of ``box_w x box_h`` pixels: the
+    power-of-two step ``2**k`` that makes ``WINDOW_PER_TARGET * sqrt(w*h)``
+    closest (in log2) to the window's ``sqrt(win_w * win_h)``, within
+    ``0 .. params.decim_max`` (16 to 1000 px at 4K with a 64x64 window)."""
+    p = params or FixedParams()
+    for name, v in (("box_w", box_w), ("box_h", box_h)):
+        if not isinstance(v, (int, float, np.integer, np.floating)) or not v > 0:
+            raise ValueError(f"{name}={v!r} must be a positive number")
+    want = WINDOW_PER_TARGET * math.sqrt(float(box_w) * float(box_h))
+    k = round(math.log2(want / math.sqrt(p.win_w * p.win_h)))
+    return int(min(max(k, 0), p.decim_max))
 
 
 def _check_shape(patch, params):

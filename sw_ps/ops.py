@@ -126,17 +126,22 @@ class WaitIrq:
 class FrameResult:
     """One frame's result as the PS reads it after ``frame_done``.
 
-    ``cx, cy`` is the new window centre, ``peak`` the signed response peak
+    ``cx, cy`` is the new window centre (full-resolution pixels), ``decim``
+    its sampling step's log2 (POSITION.decim), ``peak`` the signed response peak
     (raw, Q7.24), ``psr`` the raw PSR register (Q.psr_frac), ``flags`` the
     FLAGS fields, ``updated`` STATUS.updated, ``cycles`` the CYCLES register.
     """
     cx: int = 0
     cy: int = 0
+    decim: int = 0
     peak: int = 0
     psr: int = 0
     cycles: int = 0
     updated: bool = False
     flags: dict = field(default_factory=dict)
+    #: STATUS.coasting and VELOCITY (Q.subpix_frac pixels a frame)
+    coasting: bool = False
+    velocity: tuple = (0, 0)
 
     def psr_value(self, params):
         """The PSR as a float, from ``params.psr_frac``."""

@@ -43,6 +43,9 @@ ERR_SOF = 0x048
 GREY_WEIGHTS = 0x050
 BOX_COLOUR = 0x054
 BOX_SIZE = 0x058
+COAST_THRESHOLD = 0x05C
+COAST = 0x060
+VELOCITY = 0x064
 
 # -- ID (ro) ---------------------------------------------------------------------
 ID_ID_SHIFT = 0
@@ -59,6 +62,8 @@ CONFIG_COEF_WIDTH_SHIFT = 14
 CONFIG_COEF_WIDTH_MASK = 0x7F << 14
 CONFIG_GREY_BITS_SHIFT = 21
 CONFIG_GREY_BITS_MASK = 0x1F << 21
+CONFIG_DECIM_MAX_SHIFT = 26
+CONFIG_DECIM_MAX_MASK = 0x7 << 26
 
 # -- CONTROL (rw) ----------------------------------------------------------------
 CONTROL_OPERATE = 1 << 0
@@ -104,6 +109,9 @@ STATUS_IN_SYNC_MASK = STATUS_IN_SYNC
 STATUS_UPDATED = 1 << 4
 STATUS_UPDATED_SHIFT = 4
 STATUS_UPDATED_MASK = STATUS_UPDATED
+STATUS_COASTING = 1 << 5
+STATUS_COASTING_SHIFT = 5
+STATUS_COASTING_MASK = STATUS_COASTING
 
 # -- IRQ_STATUS (w1c) and IRQ_ENABLE (rw): same bits -----------------------------------
 IRQ_STATUS_FRAME_DONE = 1 << 0
@@ -132,16 +140,20 @@ IRQ_ENABLE_ERROR = 1 << 3
 IRQ_ENABLE_ERROR_SHIFT = 3
 IRQ_ENABLE_ERROR_MASK = IRQ_ENABLE_ERROR
 
-# -- INIT_POS (rw) and POSITION (ro): x in [12:0], y in [27:16] ---------------------------
+# -- INIT_POS (rw) and POSITION (ro): x in [12:0], y in [27:16], decim in [30:28] --------
 INIT_POS_X_SHIFT = 0
 INIT_POS_X_MASK = 0x1FFF << 0
 INIT_POS_Y_SHIFT = 16
 INIT_POS_Y_MASK = 0xFFF << 16
+INIT_POS_DECIM_SHIFT = 28
+INIT_POS_DECIM_MASK = 0x7 << 28
 
 POSITION_X_SHIFT = 0
 POSITION_X_MASK = 0x1FFF << 0
 POSITION_Y_SHIFT = 16
 POSITION_Y_MASK = 0xFFF << 16
+POSITION_DECIM_SHIFT = 28
+POSITION_DECIM_MASK = 0x7 << 28
 
 # -- 32-bit counters and values ------------------------------------------------------
 FRAME_COUNT_COUNT_SHIFT = 0
@@ -228,6 +240,16 @@ BOX_SIZE_H_MASK = 0xFFF << 16
 BOX_SIZE_THICKNESS_SHIFT = 28
 BOX_SIZE_THICKNESS_MASK = 0x3 << 28     # thickness - 1
 
+# -- occlusion hold -------------------------------------------------------------------
+COAST_THRESHOLD_VALUE_SHIFT = 0
+COAST_THRESHOLD_VALUE_MASK = 0xFFFFFFFF   # unsigned, the PSR's format
+COAST_RATE_SHIFT = 0
+COAST_RATE_MASK = 0xF << 0                # 1/16
+VELOCITY_X_SHIFT = 0
+VELOCITY_X_MASK = 0xFFFF << 0             # signed Q11.4 pixels a frame
+VELOCITY_Y_SHIFT = 16
+VELOCITY_Y_MASK = 0xFFFF << 16
+
 #: Access kind of every register.
 ACCESS = {
     "ID": "ro", "CONFIG": "ro", "CONTROL": "rw", "COMMAND": "wo", "STATUS": "ro",
@@ -235,19 +257,21 @@ ACCESS = {
     "FRAME_COUNT": "ro", "PEAK": "ro", "PSR": "ro", "PSR_THRESHOLD": "rw", "CYCLES": "ro",
     "FLAGS": "w1c", "FRAME_SIZE": "ro", "ERR_TLAST": "ro", "ERR_SOF": "ro",
     "GREY_WEIGHTS": "rw", "BOX_COLOUR": "rw", "BOX_SIZE": "rw",
+    "COAST_THRESHOLD": "rw", "COAST": "rw", "VELOCITY": "ro",
 }
 
 #: Field names of every register, lowest bit first.
 FIELDS = {
     "ID": ("id",),
-    "CONFIG": ("log2_win_w", "log2_win_h", "fft_width", "coef_width", "grey_bits"),
+    "CONFIG": ("log2_win_w", "log2_win_h", "fft_width", "coef_width", "grey_bits",
+               "decim_max"),
     "CONTROL": ("operate", "track", "update", "box_en"),
     "COMMAND": ("capture_patch", "h_from_ps", "soft_reset", "start_at_init"),
-    "STATUS": ("busy", "patch_ready", "h_ready", "in_sync", "updated"),
+    "STATUS": ("busy", "patch_ready", "h_ready", "in_sync", "updated", "coasting"),
     "IRQ_STATUS": ("frame_done", "patch_done", "h_done", "error"),
     "IRQ_ENABLE": ("frame_done", "patch_done", "h_done", "error"),
-    "INIT_POS": ("x", "y"),
-    "POSITION": ("x", "y"),
+    "INIT_POS": ("x", "y", "decim"),
+    "POSITION": ("x", "y", "decim"),
     "FRAME_COUNT": ("count",),
     "PEAK": ("value",),
     "PSR": ("value",),
@@ -262,11 +286,14 @@ FIELDS = {
     "GREY_WEIGHTS": ("r", "g", "b"),
     "BOX_COLOUR": ("b", "g", "r"),
     "BOX_SIZE": ("w", "h", "thickness"),
+    "COAST_THRESHOLD": ("value",),
+    "COAST": ("rate",),
+    "VELOCITY": ("x", "y"),
 }
 
 
 #: Fields holding two's-complement values: :func:`unpack` sign-extends them.
-SIGNED = frozenset({("PEAK", "value")})
+SIGNED = frozenset({("PEAK", "value"), ("VELOCITY", "x"), ("VELOCITY", "y")})
 
 
 def offset(name):

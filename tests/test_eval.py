@@ -65,7 +65,8 @@ def run(tmp_path_factory):
     argv = ["--synthetic", *SYNTHETIC, "--frames", str(FRAMES), "--width", "640",
             "--height", "360", "--sequences", str(CAR4), *map(str, bad), "--underwaterize",
             "--trackers", *TRACKERS, "mosse4k-rtl", "--out", str(out), "--jobs", "2",
-            "--psr-sweep", "8", "--psr-hold", CHOSEN, "--nanotrack-dir", str(NANO_DIR),
+            "--psr-sweep", "8", "--psr-hold", CHOSEN, "--coast-sweep", "6",
+            "--nanotrack-dir", str(NANO_DIR),
             "--no-progress",
             "--docs", str(tmp / "docs" / "evaluation.md")]
     with pytest.MonkeyPatch.context() as mp:
@@ -80,7 +81,9 @@ def run(tmp_path_factory):
 
 def test_results_shape(run):
     out, r, _ = run
-    assert set(TRACKERS + ["mosse4k-rtl"]) == set(r["trackers"])
+    assert set(TRACKERS + ["mosse4k-rtl", "mosse4k-hw@coast=6"]) == set(r["trackers"])
+    assert r["trackers"]["mosse4k-hw@coast=6"]["description"].endswith("(coast sweep)")
+    assert r["run"]["coast_threshold"] == ev.DEFAULT_COAST_THRESHOLD
     good = SYNTHETIC + ["Car4", "Car4-uw"]
     for name in TRACKERS:
         t = r["trackers"][name]
@@ -214,9 +217,10 @@ class FakeRtl:
     fail_init = False
     fail_update_at = None
 
-    def __init__(self, params=None, *, psr_threshold=0.0, simulator="verilator"):
+    def __init__(self, params=None, *, psr_threshold=0.0, coast_threshold=0.0,
+                 simulator="verilator"):
         from sim.model import FixedTracker
-        self.model = FixedTracker(psr_threshold=psr_threshold)
+        self.model = FixedTracker(psr_threshold=psr_threshold, coast_threshold=coast_threshold)
         self.k = 0
         self.last = None
         self.closes = 0

@@ -10,7 +10,7 @@ import pathlib
 import pytest
 from amaranth import Signal
 
-from rtl.formal import props
+from rtl.formal import props, stream_jobs
 
 from rtl.formal.jobs import JOBS, run_job
 from rtl.formal.sby import warm_up
@@ -69,12 +69,25 @@ class RepeatFirstSerializer(PixelSerializer):
         return m
 
 
+class EarlyAbortSerializer(PixelSerializer):
+    """Pulses ``abort`` the clock after the marker is taken, as the converter
+    once did: a pixel in front of the marker may still be waiting in ``o``."""
+
+    def elaborate(self, platform):
+        m = super().elaborate(platform)
+        m.d.sync += self.abort.eq(self.i.valid & self.i.ready & self.i.payload.abort_prev)
+        return m
+
+
 BROKEN = {
     "skid-drop-valid": ("skid", lambda: SkidHarness(DropValidSkid(98)),
                         "VALID dropped before READY"),
     "skid-overwrite": ("skid", lambda: SkidHarness(OverwriteSkid(98)), None),
     "widthconv-repeat": ("widthconv", lambda: SerializerHarness(RepeatFirstSerializer(8, 8)),
                          None),
+    "widthconv-early-abort": ("widthconv",
+                              lambda: SerializerHarness(EarlyAbortSerializer(8, 8)),
+                              (stream_jobs, "abort before the lanes in front of its marker")),
 }
 
 
@@ -89,10 +102,13 @@ def test_broken_design_fails(workdir, name):
     failed = [ln for ln in r.log.splitlines() if "Assert failed" in ln and "induction" not in ln]
     assert failed, r.log
     if message is not None:
-        assert any(f"props.py:{_line_of(message)}" in ln for ln in failed), r.log
+        module, text = message if isinstance(message, tuple) else (props, message)
+        where = f"{pathlib.Path(module.__file__).name}:{_line_of(text, module)}"
+        assert any(where in ln for ln in failed), r.log
 
 
-def _line_of(text):
-    """Line of ``rtl/formal/props.py`` with ``text`` (the assertion SymbiYosys names)."""
-    lines = pathlib.Path(props.__file__).read_text().splitlines()
+def _line_of(text, module=props):
+    """Line of ``module``'s file (``rtl/formal/props.py``) with ``text`` (the
+    assertion SymbiYosys names)."""
+    lines = pathlib.Path(module.__file__).read_text().splitlines()
     return next(i + 1 for i, ln in enumerate(lines) if text in ln)

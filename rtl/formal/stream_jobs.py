@@ -19,9 +19,10 @@ from amaranth.hdl import Assert, Assume, Cover, Fragment
 from amaranth.lib import data
 from amaranth.lib.wiring import In
 
+from ..spec.params import FixedParams
 from ..stream.frontend import VideoFrontEnd
 from ..stream.skid import SkidBuffer
-from ..stream.widthconv import PixelSerializer
+from ..stream.widthconv import PixelSerializer, entry_lane
 from .props import Harness, formal_module, free, handshake_rules, internal, past, popcount
 
 __all__ = ["SkidHarness", "SerializerHarness", "FrontEndHarness", "SEQ"]
@@ -101,19 +102,23 @@ def _lane_of(mask, first, pos):
 class SerializerHarness(Harness):
     """4 -> 1 converter: the AXI4-Stream rules on ``o``; every selected lane
     of every entry comes out once, in order (lowest lane first, entry after
-    entry) with its grey, column, row and window flag; ``first``/``last`` as
-    the module docstring of :mod:`rtl.stream.widthconv` states.
+    entry) with its grey (or cell sum), column, row, window flag and its
+    entry's line information; ``first``/``last`` as the module docstring of
+    :mod:`rtl.stream.widthconv` states; ``abort`` once per ``abort_prev``
+    entry, after every lane before it and before any lane after it.
 
     Parameters
     ----------
     dut : PixelSerializer or None
-        Default ``PixelSerializer(8, 8, lanes=4)`` (the smallest window: the
-        logic does not depend on it beyond the column width).
+        Default ``PixelSerializer(8, 8, lanes=4, decim_max=FixedParams.decim_max)``
+        (the smallest window: the logic does not depend on it beyond the
+        column width; the lanes as wide as the front end's).
     """
 
     def __init__(self, dut=None):
         super().__init__()
-        self.dut = PixelSerializer(8, 8, lanes=4) if dut is None else dut
+        self.dut = (PixelSerializer(8, 8, lanes=4, decim_max=FixedParams.decim_max)
+                    if dut is None else dut)
 
     def elaborate(self, platform):
         m, pv = formal_module(self.cd)
@@ -135,19 +140,21 @@ class SerializerHarness(Harness):
         with m.If(o.valid & o.ready):
             m.d.sync += n_out.eq(n_out + 1)
 
-        watch, grey = AnyConst(SEQ), AnyConst(8)
+        widths = self._widths = self.dut.lane_widths
+        watch, grey = AnyConst(SEQ), AnyConst(max(widths))
         exp = Signal.like(o.payload, name="exp")     # what the watched pixel must carry
         await_last = Signal()                         # its `last` comes with the next entry
         top = Cat(*[head.mask[p + 1:].any() == 0 for p in range(lanes - 1)], 1)
         for p, hit in enumerate(_lane_of(head.mask, sel_in, watch)):
             with m.If(i.valid & hit):
-                m.d.comb += Assume(head.grey[p] == grey)
+                m.d.comb += Assume(entry_lane(head.grey, p, widths) == grey)
             with m.If(take & hit):
                 m.d.sync += [
                     exp.grey.eq(grey), exp.col.eq(head.col + p), exp.row.eq(head.row),
                     exp.in_win.eq(head.win[p]),
                     exp.first.eq(head.first & (head.mask[:p] == 0 if p else 1)),
                     exp.last.eq(top[p] & head.final),
+                    exp.line.eq(head.line),
                     await_last.eq(top[p] & head.maybe),
                 ]
         with m.If(take & await_last):
@@ -158,6 +165,7 @@ class SerializerHarness(Harness):
                          Assert(~await_last)]
 
         self._invariants(m, frag, sel_in, n_out, watch, grey, exp, await_last)
+        self._abort_rules(m, take & head.abort_prev, sel_in, n_out)
         m.d.comb += [
             Cover(o.valid & o.ready & (n_out == 4)),           # a whole entry through
             Cover(o.valid & o.ready & o.payload.last & (n_out == 5)),
@@ -192,13 +200,36 @@ class SerializerHarness(Harness):
         for p, hit in enumerate(hits):
             with m.If(hit):
                 m.d.comb += [
-                    Assert(cur.grey[p] == grey), Assert(exp.col == (cur.col + p)[:len(exp.col)]),
+                    Assert(entry_lane(cur.grey, p, self._widths) == grey),
+                    Assert(exp.col == (cur.col + p)[:len(exp.col)]),
                     Assert(exp.row == cur.row), Assert(exp.in_win == cur.win[p]),
                     Assert(exp.first == (cur.first & (cur.mask[:p] == 0 if p else 1))),
+                    Assert(exp.line == cur.line),
                     Assert(await_last == (top[p] & cur.maybe)),
                     Assert(exp.last == (top[p] & cur.final)),
                 ]
         m.d.comb += Assert(~await_last | in_cur)
+
+    def _abort_rules(self, m, marker, sel_in, n_out):
+        """``abort`` pulses once per marker, when the lanes taken before the
+        marker have all left and none after it: the oldest marker outstanding
+        (when no other is) is watched with the lane count at its taking."""
+        o, pulse = self.dut.o, self.dut.abort
+        out = Signal(2)          # markers taken whose pulse has not come
+        seen = Signal()          # the watched marker's pulse is due
+        at = Signal(SEQ)         # lanes taken before it
+        m.d.sync += out.eq(out + marker - pulse)
+        m.d.comb += [Assert(~pulse | (out != 0), "abort without a marker"),
+                     Assert(~marker | (out == 0) | pulse,
+                            "a marker taken before the last one's abort")]
+        with m.If(marker & (out == 0)):
+            m.d.sync += [seen.eq(1), at.eq(sel_in)]
+        with m.If(pulse & seen):
+            m.d.comb += Assert(n_out == at, "abort before the lanes in front of its marker left")
+            m.d.sync += seen.eq(0)
+        with m.If(seen & o.valid & o.ready):
+            m.d.comb += Assert(n_out != at, "a lane after the marker left before its abort")
+        m.d.comb += Cover(pulse & seen & (at != 0))     # an abort behind lanes
 
 
 class FrontEndHarness(Harness):

@@ -28,7 +28,19 @@ from dataclasses import dataclass
 from .params import BOX_SIZE_WIDTH, X_WIDTH, Y_WIDTH, FixedParams
 
 __all__ = ["Field", "Register", "REGISTERS", "registers", "by_name", "ADDR_WIDTH", "ID_VALUE",
-           "FRAMING_ERRORS", "ERROR_COUNTER_WIDTH"]
+           "FRAMING_ERRORS", "ERROR_COUNTER_WIDTH", "DECIM_WIDTH",
+           "VELOCITY_WIDTH", "COAST_RATE_WIDTH", "COAST_RATE_RESET"]
+
+#: Width of the sampling-step fields (``INIT_POS.decim``, ``POSITION.decim``).
+DECIM_WIDTH = 3
+
+#: Width of the signed velocity fields (``VELOCITY``); their fraction is
+#: ``FixedParams.subpix_frac`` bits.
+VELOCITY_WIDTH = 16
+#: ``COAST.rate``: the velocity's smoothing in ``1/2**COAST_RATE_WIDTH``; the
+#: reset is 5/16 (about 0.3, the rate the float what-if runs used).
+COAST_RATE_WIDTH = 4
+COAST_RATE_RESET = 5
 
 #: Byte address width of the AXI4-Lite slave (4 KiB window).
 ADDR_WIDTH = 12
@@ -122,10 +134,10 @@ def registers(params=None):
     # the PSR is unsigned in a 32-bit field, the peak a signed FFT sample
     psr_q = f"Q{32 - params.psr_frac}.{params.psr_frac}"
     peak_q = f"Q{params.fft_width - 1 - params.fft_frac}.{params.fft_frac}"
-    return _map(psr_q, peak_q, params.grey_weights)
+    return _map(psr_q, peak_q, params.grey_weights, params.subpix_frac)
 
 
-def _map(psr_q, peak_q, grey):
+def _map(psr_q, peak_q, grey, vel_frac):
     """The map with its parameter-dependent parts (formats, grey reset) filled in."""
     return (
         Register("ID", 0x000, "ro", (F("id", 0, 32, ID_VALUE, "constant 0x4D4F5334 ('MOS4')"),),
@@ -136,6 +148,7 @@ def _map(psr_q, peak_q, grey):
             F("fft_width", 8, 6, 0, "FFT data width in bits"),
             F("coef_width", 14, 7, 0, "coefficient width in bits"),
             F("grey_bits", 21, 5, 0, "grey width in bits (the patch BRAM's pixel format)"),
+            F("decim_max", 26, 3, 0, "largest log2 sampling step (INIT_POS.decim)"),
         ), "Elaboration parameters (read back by the PS driver to check it matches)."),
         Register("CONTROL", 0x008, "rw", (
             F("operate", 0, 1, 0, "run the tracker on every frame"),
@@ -161,6 +174,8 @@ def _map(psr_q, peak_q, grey):
             F("h_ready", 2, 1, 0, "Hc has been derived since the last h_from_ps command"),
             F("in_sync", 3, 1, 0, "the video front end is locked to the stream"),
             F("updated", 4, 1, 0, "the last frame updated the filter"),
+            F("coasting", 5, 1, 0, "the last frame's PSR was below COAST_THRESHOLD: the "
+                                   "position moved by VELOCITY and the filter was not updated"),
         ), "Live state."),
         Register("IRQ_STATUS", 0x014, "w1c", (
             F("frame_done", 0, 1, 0, "a frame's result is ready"),
@@ -176,11 +191,16 @@ def _map(psr_q, peak_q, grey):
         Register("INIT_POS", 0x020, "rw", (
             F("x", 0, X_WIDTH, 0, "initial window centre, x"),
             F("y", 16, Y_WIDTH, 0, "initial window centre, y"),
-        ), "Initial position (window centre) for the patch capture and start_at_init."),
+            F("decim", 28, DECIM_WIDTH, 0, "log2 of the sampling step: each window pixel is the "
+                                           "mean of 2^decim x 2^decim frame pixels (values above "
+                                           "CONFIG.decim_max are taken as it)"),
+        ), "Initial position (window centre, full-resolution pixels) and sampling step, for "
+           "the patch capture and start_at_init."),
         Register("POSITION", 0x024, "ro", (
             F("x", 0, X_WIDTH, 0, "current window centre, x"),
             F("y", 16, Y_WIDTH, 0, "current window centre, y"),
-        ), "Current tracked position."),
+            F("decim", 28, DECIM_WIDTH, 0, "current log2 sampling step"),
+        ), "Current tracked position (full-resolution pixels) and sampling step."),
         Register("FRAME_COUNT", 0x028, "ro", (F("count", 0, 32, 0, "good frames received"),),
                  "Frame counter."),
         Register("PEAK", 0x02C, "ro", (F("value", 0, 32, 0, f"signed response peak, {peak_q}"),),
@@ -236,6 +256,21 @@ def _map(psr_q, peak_q, grey):
             F("h", 16, BOX_SIZE_WIDTH, 64, "box height in pixels"),
             F("thickness", 28, 2, 1, "thickness - 1 (0..3 = 1..4 px)"),
         ), "Box drawn around the position."),
+        Register("COAST_THRESHOLD", 0x05C, "rw", (
+            F("value", 0, 32, 0, f"coast when PSR < this ({psr_q}); 0 disables coasting"),),
+                 "Occlusion hold: below it the frame neither moves to its peak nor updates "
+                 "the filter; the window coasts at VELOCITY."),
+        Register("COAST", 0x060, "rw", (
+            F("rate", 0, COAST_RATE_WIDTH, COAST_RATE_RESET,
+              f"velocity smoothing per tracked frame, in 1/{1 << COAST_RATE_WIDTH}"),
+        ), "Velocity estimate: v += rate * (displacement - v) on every frame that is not "
+           "coasting."),
+        Register("VELOCITY", 0x064, "ro", (
+            F("x", 0, VELOCITY_WIDTH, 0, f"signed Q{VELOCITY_WIDTH - 1 - vel_frac}.{vel_frac} "
+                                         "pixels a frame"),
+            F("y", 16, VELOCITY_WIDTH, 0, f"signed Q{VELOCITY_WIDTH - 1 - vel_frac}.{vel_frac} "
+                                          "pixels a frame"),
+        ), "Smoothed velocity of the window (full-resolution pixels), the coasting step."),
     )
 
 

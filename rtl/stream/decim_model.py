@@ -24,9 +24,11 @@ column accumulators in the PL.
 
 import numpy as np
 
-from .window_model import extract_window
+from .grey_model import grey_model
+from .window_model import extract_window, window_index
 
-__all__ = ["decimate", "decimated_size", "cell_of", "decimated_window", "check_decim"]
+__all__ = ["decimate", "decimated_size", "cell_of", "decimated_window", "check_decim",
+           "window_cells", "cell_pixel_index"]
 
 
 def check_decim(k, decim_max):
@@ -76,3 +78,39 @@ def decimate(grey, k):
 def decimated_window(grey, cx, cy, k, w, h):
     """The ``h x w`` window of cells centred on the cell of ``(cx, cy)``."""
     return extract_window(decimate(grey, k), cell_of(cx, k), cell_of(cy, k), w, h)
+
+
+def window_cells(rgb, cx, cy, k, w, h, weights, grey_bits):
+    """:func:`decimated_window` of the grey of an RGB frame, computing the
+    grey of only the pixels the window's cells hold (a 4K frame costs a
+    window's worth of work, not a frame's).
+
+    Parameters
+    ----------
+    rgb : numpy.ndarray of uint8, shape (fh, fw, 3)
+    cx, cy : int
+        Full-resolution centre.
+    k, w, h : int
+        log2 step and window size in cells.
+    weights, grey_bits
+        As :func:`rtl.stream.grey_model.grey_model`.
+    """
+    if k == 0:
+        return grey_model(extract_window(rgb, cx, cy, w, h), weights, grey_bits)
+    s = 1 << k
+    fy, fx = cell_pixel_index(cx, cy, k, w, h, rgb.shape[1], rgb.shape[0])
+    g = grey_model(rgb[fy][:, fx], weights, grey_bits)
+    sums = g.astype(np.int64).reshape(h, s, w, s).sum(axis=(1, 3))
+    return ((sums + (s * s >> 1)) >> (2 * k)).astype(g.dtype)
+
+
+def cell_pixel_index(cx, cy, k, w, h, fw, fh):
+    """Frame rows and columns ``(fy, fx)`` of the pixels of a ``w x h``
+    window of cells centred on the cell of ``(cx, cy)``: ``h * 2**k`` rows
+    and ``w * 2**k`` columns, cell by cell (edge cells replicated)."""
+    s = 1 << k
+    dw, dh = decimated_size(fw, fh, k)
+    if dw == 0 or dh == 0:
+        raise ValueError(f"a {fw}x{fh} frame has no whole {s}x{s} cell")
+    ys, xs = window_index(cell_of(cx, k), cell_of(cy, k), w, h, dw, dh)
+    return (ys[:, None] * s + np.arange(s)).ravel(), (xs[:, None] * s + np.arange(s)).ravel()

@@ -183,8 +183,11 @@ def _track(bench, model, frames, params, progress):
     for k in range(1, len(frames)):
         res = bench.read_result()
         r = model.step(frames[k])
-        ok = (res.cx, res.cy) == (r.cx, r.cy) and res.peak == r.peak and res.psr == r.psr
-        steps.append(dict(frame=k, rtl=[res.cx, res.cy], model=[r.cx, r.cy], peak=res.peak,
+        ok = ((res.cx, res.cy, res.decim) == (r.cx, r.cy, r.k) and res.peak == r.peak
+              and res.psr == r.psr and res.coasting == r.coasting
+              and tuple(res.velocity) == tuple(r.velocity))
+        steps.append(dict(frame=k, rtl=[res.cx, res.cy], model=[r.cx, r.cy], decim=res.decim,
+                          model_decim=r.k, peak=res.peak,
                           model_peak=r.peak, psr=res.psr, model_psr=r.psr, cycles=res.cycles,
                           flags=res.flags, match=ok))
         if progress:
@@ -238,14 +241,16 @@ def failures(res):
     return [f"{n} {what}" for n, what in checks if n]
 
 
-def _system_track(bench, scene, frames, params, *, seed, check_coefs, psr_threshold, progress):
+def _system_track(bench, scene, frames, params, *, seed, check_coefs, psr_threshold, progress,
+                  coast_threshold=0.0):
     """The body of :func:`run_system_cxx` on an open bench."""
     from sim.model import FixedTracker
     from sw_ps.init import InitConfig
     bench.reset()
     # -- the bit-exact model, initialised the way the PS will do it
     init_cfg = InitConfig(seed=seed)
-    model = FixedTracker(params, psr_threshold=psr_threshold, init_config=init_cfg)
+    model = FixedTracker(params, psr_threshold=psr_threshold, init_config=init_cfg,
+                         coast_threshold=coast_threshold)
     model.init(frames[0], scene.box(0))
     x0, y0 = model.pos
     box_w, box_h = int(round(scene.box(0)[2])), int(round(scene.box(0)[3]))
@@ -258,7 +263,8 @@ def _system_track(bench, scene, frames, params, *, seed, check_coefs, psr_thresh
         h_bad = h_mismatches(bench.runner.run(driver.read_coefficients(params, h_parts)),
                              model, h_parts)
     pass_bad += int(not np.array_equal(bench.wait_out(1), frames[0]))  # the capture frame
-    bench.runner.run(driver.start_tracking(model.psr_threshold_q))
+    bench.runner.run(driver.start_tracking(model.psr_threshold_q,
+                                           coast_threshold=model.coast_threshold_q))
 
     steps = _track(bench, model, frames, params, progress)
     # -- A, B and Hc after the last update, read back through the BRAM port
@@ -282,7 +288,7 @@ def _system_track(bench, scene, frames, params, *, seed, check_coefs, psr_thresh
 
 def run_system_cxx(*, sequence, frames, width=3840, height=2160, seed=0, check_coefs=False,
                    psr_threshold=0.0, video_dir=None, scale=0.25, check=True, progress=False,
-                   library=None):
+                   library=None, coast_threshold=0.0):
     """``system_tb.system_track`` on the C++ harness; returns its result dict.
 
     The sequence and the checks are the cocotb bench's: frame 0 passes
@@ -313,7 +319,8 @@ def run_system_cxx(*, sequence, frames, width=3840, height=2160, seed=0, check_c
     bench = CxxBench(width, height, library=library)
     try:
         res = _system_track(bench, scene, frames, params, seed=seed, check_coefs=check_coefs,
-                            psr_threshold=psr_threshold, progress=progress)
+                            psr_threshold=psr_threshold, progress=progress,
+                            coast_threshold=coast_threshold)
     finally:
         if video_dir is not None:
             _save_video(bench, video_dir, scale)
@@ -366,12 +373,14 @@ class CxxTracker:
 
     name = "mosse4k-rtl"
 
-    def __init__(self, params=None, *, psr_threshold=0.0, library=None):
+    def __init__(self, params=None, *, psr_threshold=0.0, coast_threshold=0.0, library=None):
         if params is not None and params != FixedParams():
             raise ValueError("CxxTracker runs the default FixedParams (the emitted design)")
-        if not isinstance(psr_threshold, (int, float)) or psr_threshold < 0:
-            raise ValueError(f"psr_threshold={psr_threshold!r} must be a number >= 0")
+        for name, v in (("psr_threshold", psr_threshold), ("coast_threshold", coast_threshold)):
+            if not isinstance(v, (int, float)) or v < 0:
+                raise ValueError(f"{name}={v!r} must be a number >= 0")
         self.psr_threshold = float(psr_threshold)
+        self.coast_threshold = float(coast_threshold)
         self.library = library
         self.bench = None
         self.last = None
@@ -394,7 +403,8 @@ class CxxTracker:
         self.bench.initialise(params, frame, x0, y0, bw, bh, InitConfig(seed=seed))
         self.bench.wait_out(1)
         self.bench.runner.run(driver.start_tracking(
-            driver.psr_threshold_q(self.psr_threshold, params)))
+            driver.psr_threshold_q(self.psr_threshold, params),
+            coast_threshold=driver.psr_threshold_q(self.coast_threshold, params)))
         self.pos = (x0, y0)
         return self
 

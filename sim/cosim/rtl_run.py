@@ -131,13 +131,16 @@ class RtlTracker:
 
     name = "mosse4k-rtl"
 
-    def __init__(self, params=None, *, psr_threshold=0.0, simulator="verilator", timeout_s=900.0):
+    def __init__(self, params=None, *, psr_threshold=0.0, coast_threshold=0.0,
+                 simulator="verilator", timeout_s=900.0):
         from rtl.spec.params import FixedParams
         if params is not None and params != FixedParams():
             raise ValueError("RtlTracker runs the default FixedParams (the emitted design)")
-        if not isinstance(psr_threshold, (int, float)) or psr_threshold < 0:
-            raise ValueError(f"psr_threshold={psr_threshold!r} must be a number >= 0")
+        for name, v in (("psr_threshold", psr_threshold), ("coast_threshold", coast_threshold)):
+            if not isinstance(v, (int, float)) or v < 0:
+                raise ValueError(f"{name}={v!r} must be a number >= 0")
         self.psr_threshold = float(psr_threshold)
+        self.coast_threshold = float(coast_threshold)
         self.simulator = simulator
         self.timeout_s = timeout_s
         self.proc = None
@@ -158,7 +161,8 @@ class RtlTracker:
         self.dir = pathlib.Path(tempfile.mkdtemp(prefix="rtl_serve_", dir=BUILD))
         np.save(self.dir / "frame_0.npy", frame)
         (self.dir / "init.json").write_text(json.dumps(dict(box=[float(v) for v in box],
-                                                            psr_threshold=self.psr_threshold)))
+                                                            psr_threshold=self.psr_threshold,
+                                                            coast_threshold=self.coast_threshold)))
         self.k = 0
         self.log = open(self.dir / "sim.log", "w")
         self.proc = subprocess.Popen(

@@ -39,6 +39,9 @@ from sw_ps import driver
 from sw_ps.init import InitConfig
 
 P = cocotb_params()
+#: PS clocks run after the last AXI transfer before the PS clock is stopped
+#: (SystemTB.ps): the masters need one to drop a valid; two for margin.
+PS_SETTLE_CLOCKS = 2
 
 
 class SystemTB:
@@ -63,7 +66,15 @@ class SystemTB:
         self.queued.set()
 
     async def ps(self, active):
-        """Run (or stop) the PS side's clock, between two aclk edges."""
+        """Run (or stop) the PS side's clock, between two aclk edges.
+
+        Before stopping it, a few more PS clocks let the AXI masters drop
+        their valids: a read returns at its R handshake while ARVALID may
+        still be high for a clock, and a clock stopped then leaves the slave
+        (on aclk) to take the frozen request again, so every later read
+        would return the answer of the one before."""
+        if not active:
+            await ClockCycles(self.dut.aclk, PS_SETTLE_CLOCKS)
         await FallingEdge(self.dut.aclk)
         self.dut.ps_active.value = int(active)
         await RisingEdge(self.dut.aclk)
@@ -163,7 +174,9 @@ async def track(tb, model, frames, params):
     for k in range(1, len(frames)):
         res = await tb.read_result()
         r = model.step(frames[k])
-        ok = (res.cx, res.cy) == (r.cx, r.cy) and res.peak == r.peak and res.psr == r.psr
+        ok = ((res.cx, res.cy, res.decim) == (r.cx, r.cy, r.k) and res.peak == r.peak
+              and res.psr == r.psr and res.coasting == r.coasting
+              and tuple(res.velocity) == tuple(r.velocity))
         steps.append(dict(frame=k, rtl=[res.cx, res.cy], model=[r.cx, r.cy], peak=res.peak,
                           model_peak=r.peak, psr=res.psr, model_psr=r.psr, cycles=res.cycles,
                           flags=res.flags, match=ok))
@@ -187,7 +200,8 @@ async def system_track(dut):
 
     # -- the bit-exact model, initialised the way the PS will do it ---------
     init_cfg = InitConfig(seed=P["seed"])
-    model = FixedTracker(params, psr_threshold=P.get("psr_threshold", 0.0), init_config=init_cfg)
+    model = FixedTracker(params, psr_threshold=P.get("psr_threshold", 0.0), init_config=init_cfg,
+                         coast_threshold=P.get("coast_threshold", 0.0))
     model.init(frames[0], scene.box(0))
     x0, y0 = model.pos
     box_w, box_h = int(round(scene.box(0)[2])), int(round(scene.box(0)[3]))
@@ -199,7 +213,8 @@ async def system_track(dut):
         got = await tb.runner.run(driver.read_coefficients(params, h_parts))
         assert _h_mismatches(got, model, h_parts) == 0, "Hc after h_from_ps differs"
     await tb.wait_out(1)  # the capture frame leaves unchanged too
-    await tb.runner.run(driver.start_tracking(model.psr_threshold_q))
+    await tb.runner.run(driver.start_tracking(model.psr_threshold_q,
+                                              coast_threshold=model.coast_threshold_q))
 
     steps = await track(tb, model, frames, params)
     mismatches = sum(not st["match"] for st in steps)
@@ -263,7 +278,8 @@ async def system_server(dut):
     await ps_initialise(tb, params, frame0, x0, y0, bw, bh, InitConfig(seed=init.get("seed", 0)))
     await tb.wait_out(1)
     await tb.runner.run(driver.start_tracking(
-        driver.psr_threshold_q(init.get("psr_threshold", 0.0), params)))
+        driver.psr_threshold_q(init.get("psr_threshold", 0.0), params),
+        coast_threshold=driver.psr_threshold_q(init.get("coast_threshold", 0.0), params)))
     _write_json(d / "ready.json", dict(init=[x0, y0]))
     k = 1
     while _wait_file(d / f"frame_{k}.npy", stop=d / "done"):

@@ -5,7 +5,7 @@ scored)."""
 
 from .protocol import (GROUPS, HW_CLOCK_HZ, HW_CYCLES_PER_FRAME, HW_FPS, HW_FPS_KEY,
                        PLOT_ATTRIBUTES, RTL_NAME, SWEEP_PREFIX)
-from .registry import TRACKERS, EvalOptions, sweep_name
+from .registry import TRACKERS, EvalOptions, spec_of, sweep_name
 from .rtlcheck import put_rtl, rtl_results
 from .scoring import mean_of, score_run
 
@@ -84,7 +84,7 @@ def _tracker_entries(tracker_names, unavailable, done, meta, errors, opts):
     """``results["trackers"]`` of the registered trackers (not the RTL's)."""
     trackers = {}
     for name in tracker_names:
-        spec = TRACKERS[name]
+        spec = spec_of(name)
         if name == RTL_NAME:
             continue        # scored on the RTL check sequences only
         if name in unavailable:
@@ -98,6 +98,7 @@ def _tracker_entries(tracker_names, unavailable, done, meta, errors, opts):
             e[HW_FPS_KEY] = HW_FPS
         if name in ("mosse4k-hw", "mosse4k-float", "mosse4k-rtl"):
             e["psr_threshold"] = opts.psr_threshold
+            e["coast_threshold"] = opts.coast_threshold
         elif name == "mosse4k-hw-nogate":
             e["psr_threshold"] = 0.0
         trackers[name] = e

@@ -14,10 +14,10 @@ import sys
 
 from ..otb import find_sequences
 from ..scenes import SUITE
-from .protocol import (DEFAULT_NANOTRACK_DIR, DEFAULT_OUT, DEFAULT_PSR_THRESHOLD,
+from .protocol import (COAST_PREFIX, COAST_SWEEP, DEFAULT_COAST_THRESHOLD, DEFAULT_NANOTRACK_DIR, DEFAULT_OUT, DEFAULT_PSR_THRESHOLD,
                        DEFAULT_RTL_FRAMES, DEFAULT_RTL_SEQUENCES, HOLD_SWEEP, PSR_SWEEP,
                        RTL_NAME, RTL_REFERENCE)
-from .registry import RTL_HARNESSES, TRACKERS, EvalOptions
+from .registry import RTL_HARNESSES, TRACKERS, EvalOptions, coast_name
 from .report import write_docs, write_outputs
 from .runner import merge_rtl_check, run_evaluation, run_rtl_check
 from .sources import (SourceSpec, parse_rtl_item, resolve_rtl_sequences, spec_from_meta,
@@ -83,6 +83,12 @@ def build_parser():
     ap.add_argument("--psr-threshold", type=float, default=DEFAULT_PSR_THRESHOLD,
                     help=f"PSR update gate of mosse4k-hw/-float/-rtl "
                          f"(default {DEFAULT_PSR_THRESHOLD:g})")
+    ap.add_argument("--coast-threshold", type=float, default=DEFAULT_COAST_THRESHOLD,
+                    help=f"occlusion hold (COAST_THRESHOLD) of mosse4k-hw/-float/-rtl; 0 never "
+                         f"coasts (default {DEFAULT_COAST_THRESHOLD:g})")
+    ap.add_argument("--coast-sweep", type=float, nargs="*", default=None, metavar="T",
+                    help=f"also run mosse4k-hw at these coast thresholds (default on full runs: "
+                         f"{' '.join(f'{t:g}' for t in COAST_SWEEP)}; no values: none)")
     ap.add_argument("--psr-sweep", type=float, nargs="*", default=None, metavar="T",
                     help=f"also run mosse4k-hw at these thresholds (default on full runs: "
                          f"{' '.join(f'{t:g}' for t in PSR_SWEEP)}; no values: none)")
@@ -137,7 +143,7 @@ def _check_args(ap, a):
         ap.error(f"--rtl-frames {a.rtl_frames}: need at least 2")
     if a.rtl_merge and not a.from_results:
         ap.error("--rtl-merge needs --from-results JSON (the results to merge into)")
-    bad = [t for t in a.trackers if t not in TRACKERS]
+    bad = [t for t in a.trackers if t not in TRACKERS and not t.startswith(COAST_PREFIX)]
     if bad:
         ap.error(f"unknown tracker(s) {', '.join(bad)}; known: {', '.join(TRACKERS)}")
     for name, _ in a.scale:
@@ -149,6 +155,8 @@ def _check_args(ap, a):
         ap.error(f"--jobs {a.jobs} must be >= 1")
     if a.psr_threshold < 0:
         ap.error(f"--psr-threshold {a.psr_threshold} must be >= 0")
+    if a.coast_threshold < 0 or any(t < 0 for t in a.coast_sweep or ()):
+        ap.error("--coast-threshold/--coast-sweep thresholds must be >= 0")
     if not 0 <= a.uw_strength <= 2:
         ap.error(f"--uw-strength {a.uw_strength} must be in 0..2")
 
@@ -249,11 +257,14 @@ def main(argv=None):
         if width is None and height is None:
             width, height = 1280, 720
     sweep = _sweep(ap, a, trackers)
+    coast = a.coast_sweep if a.coast_sweep is not None else (() if a.quick else COAST_SWEEP)
+    trackers += [coast_name(t) for t in coast
+                 if t != a.coast_threshold and coast_name(t) not in trackers]
     specs, otb = _build_specs(ap, a, frames, width, height)
     jobs = min(a.jobs, len(specs))
     cpu = os.cpu_count() or 1
     opts = EvalOptions(psr_threshold=a.psr_threshold, nanotrack_dir=a.nanotrack_dir,
-                       scales=tuple(a.scale),
+                       coast_threshold=a.coast_threshold, scales=tuple(a.scale),
                        cv_threads=(max(1, cpu // jobs) if jobs > 1 else None),
                        rtl_harness=a.rtl_harness)
     rtl_specs, rtl_errors = [], []
@@ -279,6 +290,7 @@ def _merge_from_args(results, a, rtl_items, argv):
     # The threshold of the saved run, so that the reference is its mosse4k-hw.
     thr = run.get("psr_threshold", a.psr_threshold)
     opts = EvalOptions(psr_threshold=thr, nanotrack_dir=a.nanotrack_dir,
+                       coast_threshold=run.get("coast_threshold", a.coast_threshold),
                        rtl_harness=a.rtl_harness)
     specs, errors = resolve_rtl_sequences(rtl_items, saved, otb, a.rtl_frames, a.width,
                                           a.height, a.seed_offset)

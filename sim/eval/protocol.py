@@ -55,6 +55,23 @@ HOLD_SWEEP = (4.0, 6.0)
 SWEEP_PREFIX = "mosse4k-hw@psr="
 HOLD_SUFFIX = "+hold"
 
+# ----------------------------------------------------------------------------
+# the occlusion hold (COAST_THRESHOLD)
+# ----------------------------------------------------------------------------
+
+#: COAST_THRESHOLD of ``mosse4k-hw``, ``mosse4k-float`` and ``mosse4k-rtl``:
+#: below this PSR the window coasts at the smoothed velocity and the filter
+#: is not updated (``docs/core.md``). Chosen by sweeping 4..15 on the
+#: developers' sequences with their underwater copies and 6..10 on the
+#: synthetic suite (``python -m sim.eval --trackers mosse4k-hw@coast=T ...``):
+#: 8 scored best on both; the full run repeats the sweep (the
+#: ``mosse4k-hw@coast=T`` rows of ``docs/evaluation.md``). Below 6 almost
+#: nothing coasts; above 10 ordinary frames coast and the target is left.
+DEFAULT_COAST_THRESHOLD = 8.0
+#: Coast thresholds a full run also evaluates, as ``mosse4k-hw@coast=T`` rows.
+COAST_SWEEP = (6.0, 7.0, 10.0)
+COAST_PREFIX = "mosse4k-hw@coast="
+
 #: Attributes of the per-attribute plots (the scene generator's names).
 PLOT_ATTRIBUTES = tuple(ATTRIBUTES)
 #: OTB attribute codes (attributes.txt) mapped to the scene names; other
@@ -73,14 +90,11 @@ RTL_NAME = "mosse4k-rtl"
 RTL_REFERENCE = "mosse4k-hw"
 #: RTL check sequences of a full run, ``NAME[:N]`` (the first N frames of an
 #: OTB sequence among ``--sequences`` or of a synthetic suite sequence at the
-#: run's frame size). Measured here on Verilator, one core each: at 4K a
-#: start-up (co-simulation start, the PS's initialisation over the first
-#: frames) of about 3 minutes, then about 40 s a frame (the first tracked
-#: one about 20 s); Car4's 360x240 frames (a 300 k-clock raster) take
-#: seconds; once per frame size a Verilator build of 2-5 minutes comes on
-#: top (kept in ``build/cocotb/serve_<W>x<H>/``). So reef_haze[:8] takes
-#: about 8 minutes, Car4[:40] fewer, the two in parallel with ``--jobs 2``.
-DEFAULT_RTL_SEQUENCES = ("Car4[:40]", "reef_haze[:8]")
+#: run's frame size). They run on the C++ harness (``--rtl-harness cxx``,
+#: about 2 s a 4K frame; ``cocotb`` is several times slower). Car4 tracks
+#: at step 2 (``INIT_POS.decim`` 1), Drone1's tall, growing target at step
+#: 4 (decim 2) on 1280x720 frames, reef_haze at 4K.
+DEFAULT_RTL_SEQUENCES = ("Car4[:40]", "reef_haze[:8]", "Drone1[:40]")
 #: Frames of an ``--rtl-sequences`` entry given without ``[:N]``.
 DEFAULT_RTL_FRAMES = 40
 

@@ -12,7 +12,8 @@ import cv2
 from rtl.spec.params import FixedParams
 
 from .adapters import ModelAdapter, OpenCvAdapter, TrackerUnavailable
-from .protocol import DEFAULT_NANOTRACK_DIR, DEFAULT_PSR_THRESHOLD, HOLD_SUFFIX, SWEEP_PREFIX
+from .protocol import (COAST_PREFIX, DEFAULT_COAST_THRESHOLD, DEFAULT_NANOTRACK_DIR,
+                       DEFAULT_PSR_THRESHOLD, HOLD_SUFFIX, SWEEP_PREFIX)
 
 #: PSR registers are unsigned fixed point with ``psr_frac`` fraction bits.
 PSR_SCALE = 1.0 / FixedParams().psr_scale
@@ -26,6 +27,8 @@ class EvalOptions:
     ----------
     psr_threshold : float
         Update gate of ``mosse4k-hw``, ``mosse4k-float`` and ``mosse4k-rtl``.
+    coast_threshold : float
+        Their occlusion hold (``COAST_THRESHOLD``; 0 never coasts).
     nanotrack_dir : str
         Folder holding NanoTrack's ``backbone.onnx`` and ``head.onnx``.
     scales : tuple of (name, scale)
@@ -38,6 +41,7 @@ class EvalOptions:
         cocotb system bench in a child process (``sim.cosim.rtl_run.RtlTracker``).
     """
     psr_threshold: float = DEFAULT_PSR_THRESHOLD
+    coast_threshold: float = DEFAULT_COAST_THRESHOLD
     nanotrack_dir: str = str(DEFAULT_NANOTRACK_DIR)
     scales: tuple = ()
     cv_threads: int = None
@@ -113,15 +117,19 @@ def _check_none(opts):
     return None
 
 
-def _build_fixed(name, opts, threshold, hold=False, params=None):
+def _build_fixed(name, opts, threshold, hold=False, params=None, coast=None, adaptive=True):
+    """The bit-exact model; ``coast`` None takes ``opts.coast_threshold``."""
     from ..model import FixedTracker
-    return ModelAdapter(name, FixedTracker(params, psr_threshold=threshold), psr_scale=PSR_SCALE,
-                        scale=opts.scale_of(name), hold=hold)
+    coast = opts.coast_threshold if coast is None else coast
+    return ModelAdapter(name, FixedTracker(params, psr_threshold=threshold,
+                                           coast_threshold=coast, adaptive=adaptive),
+                        psr_scale=PSR_SCALE, scale=opts.scale_of(name), hold=hold)
 
 
 def _build_float(name, opts, params=None, grey="fixed"):
     from sw_ps.float_tracker import FloatTracker
-    return ModelAdapter(name, FloatTracker(params, psr_threshold=opts.psr_threshold, grey=grey),
+    return ModelAdapter(name, FloatTracker(params, psr_threshold=opts.psr_threshold, grey=grey,
+                                           coast_threshold=opts.coast_threshold),
                         psr_scale=1.0, scale=opts.scale_of(name))
 
 
@@ -141,8 +149,9 @@ def _build_rtl(name, opts):
     cls = _rtl_class_of(opts)
     # Expected interface: FixedTracker's (init(frame, box), update(frame) ->
     # (ok, box), .last.psr in Q16.16, .last.updated, .last.cycles) and close().
-    ad = ModelAdapter(name, cls(psr_threshold=opts.psr_threshold), psr_scale=PSR_SCALE,
-                      scale=opts.scale_of(name))
+    ad = ModelAdapter(name, cls(psr_threshold=opts.psr_threshold,
+                                coast_threshold=opts.coast_threshold),
+                      psr_scale=PSR_SCALE, scale=opts.scale_of(name))
     # A failed frame (a timeout, the simulator gone) leaves the co-simulation
     # out of step: waiting up to the timeout on every later frame is no use.
     ad.fatal_errors = True
@@ -202,6 +211,14 @@ TRACKERS = {s.name: s for s in (
                 lambda n, o: _build_fixed(n, o, o.psr_threshold), hardware=True),
     TrackerSpec("mosse4k-hw-nogate", "ours", "bit-exact model, gate off (threshold 0)",
                 lambda n, o: _build_fixed(n, o, 0.0), hardware=True),
+    TrackerSpec("mosse4k-hw-fixedwin", "ours", "ablation: bit-exact model at step 1 "
+                "(INIT_POS.decim = 0, the fixed 64x64 window at native resolution), no "
+                "occlusion hold, same gate",
+                lambda n, o: _build_fixed(n, o, o.psr_threshold, coast=0.0, adaptive=False),
+                hardware=True),
+    TrackerSpec("mosse4k-hw-window", "ours", "ablation: bit-exact model with the "
+                "size-adaptive window and sub-pixel peak only (no occlusion hold), same gate",
+                lambda n, o: _build_fixed(n, o, o.psr_threshold, coast=0.0), hardware=True),
     TrackerSpec("mosse4k-float", "ours", "float64 reference (sw_ps.float_tracker."
                 "FloatTracker) on the bit-exact model's 8-bit grey, same gate", _build_float),
     TrackerSpec("mosse4k-hw-grey10", "ours", "bit-exact model elaborated for 10-bit grey "
@@ -258,6 +275,8 @@ def build_tracker(name, opts=None):
         The tracker cannot be built here.
     """
     opts = opts or EvalOptions()
+    if name.startswith(COAST_PREFIX):
+        return _build_fixed(name, opts, opts.psr_threshold, coast=_parse_coast_name(name))
     if name.startswith(SWEEP_PREFIX):
         t, hold = _parse_sweep_name(name)
         return _build_fixed(name, opts, t, hold)
@@ -266,9 +285,20 @@ def build_tracker(name, opts=None):
     return TRACKERS[name].build(name, opts)
 
 
+def spec_of(name):
+    """The :class:`TrackerSpec` of a registered name, or of a coast sweep
+    run ``mosse4k-hw@coast=T`` (``KeyError`` otherwise)."""
+    if name.startswith(COAST_PREFIX):
+        t = _parse_coast_name(name)
+        return TrackerSpec(name, "ours", f"bit-exact model, COAST_THRESHOLD {t:g} (coast sweep)",
+                           lambda n, o: _build_fixed(n, o, o.psr_threshold, coast=t),
+                           hardware=True, default=False)
+    return TRACKERS[name]
+
+
 def check_tracker(name, opts):
     """None if ``name`` can run here, else the reason (a string)."""
-    if name.startswith(SWEEP_PREFIX):
+    if name.startswith((SWEEP_PREFIX, COAST_PREFIX)):
         return None
     try:
         TRACKERS[name].check(opts)
@@ -280,6 +310,23 @@ def check_tracker(name, opts):
 def sweep_name(threshold, hold=False):
     """The tracker name of a sweep run: ``mosse4k-hw@psr=T[+hold]``."""
     return f"{SWEEP_PREFIX}{threshold:g}{HOLD_SUFFIX if hold else ''}"
+
+
+def coast_name(threshold):
+    """The tracker name of a coast sweep run: ``mosse4k-hw@coast=T``."""
+    return f"{COAST_PREFIX}{threshold:g}"
+
+
+def _parse_coast_name(name):
+    """``mosse4k-hw@coast=T`` -> ``T`` (a clear error for a bad number)."""
+    rest = name[len(COAST_PREFIX):]
+    try:
+        t = float(rest)
+    except ValueError:
+        raise KeyError(f"tracker {name!r}: {rest!r} is not a coast threshold") from None
+    if not t >= 0:
+        raise KeyError(f"tracker {name!r}: the coast threshold must be >= 0")
+    return t
 
 
 def _parse_sweep_name(name):

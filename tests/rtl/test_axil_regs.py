@@ -15,7 +15,7 @@ from rtl.spec.regmap import ADDR_WIDTH, ID_VALUE, REGISTERS, Field, Register, by
 
 CONST = config_constants()
 #: Unmapped word addresses: holes in the map, just past it, the top of the window.
-HOLES = [0x01C, 0x04C, 0x05C, 0x060, 0x800, 0xFFC]
+HOLES = [0x01C, 0x04C, 0x068, 0x06C, 0x800, 0xFFC]
 TIMEOUT = 64
 
 
@@ -178,8 +178,8 @@ def test_constants_id_and_config():
     assert ident == ID_VALUE
     c = CONST["CONFIG"]
     assert cfg == c["log2_win_w"] | c["log2_win_h"] << 4 | c["fft_width"] << 8 \
-        | c["coef_width"] << 14 | c["grey_bits"] << 21
-    assert cfg == 6 | 6 << 4 | 32 << 8 | 64 << 14 | 8 << 21
+        | c["coef_width"] << 14 | c["grey_bits"] << 21 | c["decim_max"] << 26
+    assert cfg == 6 | 6 << 4 | 32 << 8 | 64 << 14 | 8 << 21 | 4 << 26
 
 
 def test_every_address_decodes():

@@ -11,6 +11,7 @@ from amaranth.sim import Simulator
 
 from rtl.core import TrackerCore
 from rtl.spec.params import FixedParams
+from rtl.stream.decim_model import decimate
 from rtl.stream.grey_model import grey_model
 from sim.model import FixedTracker
 from sim.scenes import Scene, SceneConfig
@@ -20,8 +21,11 @@ from sw_ps.init import InitConfig
 P = FixedParams(win_w=16, win_h=16, psr_exclude=5)
 
 
-def big_items(grey, px, py, p):
-    """The front end's big-window stream: in-frame pixels, raster order."""
+def big_items(grey, px, py, p, k=0):
+    """The front end's big-window stream: in-frame pixels (at step ``2**k``
+    the whole cells, rtl/stream/decim_model.py), raster order."""
+    grey = decimate(grey, k)
+    px, py = px >> k, py >> k
     fh, fw = grey.shape
     bx, by = px - p.win_w, py - p.win_h
     items = []
@@ -115,14 +119,27 @@ def same(a, b):
     return [int(x) for x in np.asarray(a).flat] == [int(x) for x in np.asarray(b).flat]
 
 
-@pytest.mark.parametrize("gate,grey_bits", [(0.0, 8), (1000.0, 8), (0.0, 10)])
-def test_core_steps_against_model(gate, grey_bits):
-    scene = Scene(SceneConfig(name="core", width=160, height=96, frames=4, target_size=10,
-                              max_speed=2.0, seed=3, attributes=("turbidity",), strength=0.5))
+#: (PSR gate, grey bits, sampling step, coast): coasting from frame COAST_FROM on
+CASES = [(0.0, 8, 0, False), (1000.0, 8, 0, False), (0.0, 10, 2, False), (0.0, 8, 1, True)]
+COAST_FROM = 3
+
+
+@pytest.mark.parametrize("gate,grey_bits,decim,coast", CASES)
+def test_core_steps_against_model(gate, grey_bits, decim, coast):
+    """Every step bit-exact; at steps 2 and 4 (cells of 2x2 and 4x4 pixels)
+    the positions stay full-resolution; with ``coast`` the threshold rises
+    above any PSR at frame COAST_FROM, and from then the window moves at
+    the velocity the earlier frames built up."""
+    n = COAST_FROM + 2 if coast else 4
+    size = 10 << decim
+    scene = Scene(SceneConfig(name="core", width=160 << decim, height=96 << decim, frames=n,
+                              target_size=size, max_speed=2.0 * (1 << decim), seed=3,
+                              attributes=("turbidity",), strength=0.5))
     frames = [scene.frame(k) for k in range(len(scene))]
+    fw, fh = 160 << decim, 96 << decim
     p = P.replace(grey_bits=grey_bits)
     model = FixedTracker(p, psr_threshold=gate, init_config=InitConfig(n_samples=4))
-    model.init(frames[0], scene.box(0))
+    model.init(frames[0], scene.box(0), decim=decim)
     x0, y0 = model.pos
     dut = TrackerCore(p)
     log = {"steps": []}
@@ -132,17 +149,19 @@ def test_core_steps_against_model(gate, grey_bits):
 
     async def bench(ctx):
         b = CoreBench(ctx, dut)
-        ctx.set(dut.frame_w, 160)
-        ctx.set(dut.frame_h, 96)
+        ctx.set(dut.frame_w, fw)
+        ctx.set(dut.frame_h, fh)
         ctx.set(dut.in_sync, 1)
         ctx.set(dut.init_x, x0)
         ctx.set(dut.init_y, y0)
+        ctx.set(dut.init_k, decim)
+        ctx.set(dut.coast_rate, model.coast_rate)
         ctx.set(dut.psr_threshold, model.psr_threshold_q)
         await b.pulse(dut.cmd_start_at_init)
         # PATCH TO PS
         await b.pulse(dut.cmd_capture_patch)
         assert ctx.get(dut.capture)
-        await b.stream_big(big_items(grey(frames[0]), x0, y0, p))
+        await b.stream_big(big_items(grey(frames[0]), x0, y0, p, decim))
         await b.wait(dut.patch_ready)
         words = [await b.patch_read(4 * i) for i in range(layout.patch_word_count(p))]
         log["patch"] = layout.patch_from_words(lambda a: words[a // 4], p)
@@ -158,12 +177,16 @@ def test_core_steps_against_model(gate, grey_bits):
         ctx.set(dut.update, 1)
         for k in range(1, len(frames)):
             assert ctx.get(dut.capture)
+            if coast and k == COAST_FROM:
+                ctx.set(dut.coast_threshold, (1 << p.psr_width) - 1)
             px, py = ctx.get(dut.pos_x), ctx.get(dut.pos_y)
-            await b.stream_big(big_items(grey(frames[k]), px, py, p))
+            assert ctx.get(dut.pos_k) == decim
+            await b.stream_big(big_items(grey(frames[k]), px, py, p, decim))
             await b.wait(~dut.busy)
             step = dict(pos=(ctx.get(dut.pos_x), ctx.get(dut.pos_y)), peak=ctx.get(dut.peak),
                         psr=ctx.get(dut.psr), updated=ctx.get(dut.updated),
-                        cycles=ctx.get(dut.cycles))
+                        cycles=ctx.get(dut.cycles), coasting=ctx.get(dut.coasting),
+                        velocity=(ctx.get(dut.vel_x), ctx.get(dut.vel_y)))
             step["coefs"] = await b.read_coefs(p)
             log["steps"].append(step)
 
@@ -185,8 +208,12 @@ def test_core_steps_against_model(gate, grey_bits):
     assert same(init[layout.PART_B], model.b)
     updated_any = skipped_any = False
     for k, step in enumerate(log["steps"], start=1):
+        if coast and k == COAST_FROM:
+            model.coast_threshold_q = (1 << p.psr_width) - 1
         r = model.step(frames[k])
         assert step["pos"] == (r.cx, r.cy), (k, step["pos"], (r.cx, r.cy))
+        assert step["coasting"] == r.coasting and step["velocity"] == r.velocity, k
+        assert r.coasting == (coast and k >= COAST_FROM)
         assert step["peak"] == r.peak and step["psr"] == r.psr, k
         assert step["updated"] == r.updated, k
         c = step["coefs"]
@@ -195,6 +222,16 @@ def test_core_steps_against_model(gate, grey_bits):
         assert same(c[layout.PART_H_RE], model.h_re) and same(c[layout.PART_H_IM], model.h_im)
         updated_any |= r.updated
         skipped_any |= not r.updated
-    # gate off: the paper's update on every frame; a gate above any PSR: none
+    # gate off: the paper's update on every frame; a gate above any PSR (or
+    # coasting): none
     assert updated_any == (gate == 0.0)
-    assert skipped_any == (gate > 0.0)
+    assert skipped_any == (gate > 0.0 or coast)
+    if coast:
+        # the coasting frames moved by the velocity, which is not zero
+        last = log["steps"][COAST_FROM - 2:]
+        v = last[0]["velocity"]
+        assert v != (0, 0)
+        for a, b in zip(last, last[1:]):
+            f = p.subpix_frac
+            assert b["pos"] == tuple(c + ((vv + (1 << (f - 1))) >> f)
+                                     for c, vv in zip(a["pos"], v)), "coast step"

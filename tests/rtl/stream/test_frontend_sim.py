@@ -10,24 +10,32 @@ import numpy as np
 import pytest
 from amaranth.sim import Simulator
 
+from rtl.spec.params import FixedParams
+from rtl.spec.regmap import DECIM_WIDTH
 from rtl.stream.box_model import big_window_pixels
 from rtl.stream.frontend import ERROR_PORTS, VideoFrontEnd
 from rtl.stream.frontend_model import (CONTROL_FIELDS, ERROR_NAMES, LINE_FIELDS, FrontEndModel,
                                        default_controls, flatten_lines, frame_lines, window_top)
 from rtl.stream.grey_model import grey_model
 
-CTL_BITS = dict(grey_wr=8, grey_wg=8, grey_wb=8, pos_x=13, pos_y=12, capture=1, box_en=1,
-                box_x=13, box_y=12, box_w=12, box_h=12, box_thick=2, box_colour=24)
+CTL_BITS = dict(grey_wr=8, grey_wg=8, grey_wb=8, pos_x=13, pos_y=12, pos_k=3, capture=1,
+                box_en=1, box_x=13, box_y=12, box_w=12, box_h=12, box_thick=2, box_colour=24)
 #: Controls latched at the start of frame only: the harness may put garbage
 #: on them at any other time.
 SOF_BITS = {k: b for k, b in CTL_BITS.items() if k not in LINE_FIELDS}
 
 
-def random_controls(prng, fw, fh, w, h):
+def random_controls(prng, fw, fh, w, h, ks=(0,)):
+    """Random controls; ``pos_k`` from ``ks`` (values above ``decim_max``
+    included, to be clamped), the window at any place around the frame
+    at that step."""
+    k = ks[0] if len(ks) == 1 else prng.choice(ks)   # (the k = 0 streams as they were)
+    s = 1 << min(k, 4)
     return default_controls(
         grey_wr=prng.randrange(256), grey_wg=prng.randrange(256), grey_wb=prng.randrange(256),
-        pos_x=prng.choice([prng.randrange(fw + 2 * w), prng.randrange(4), fw - 1 - prng.randrange(4), 8191]),
-        pos_y=prng.choice([prng.randrange(fh + 2 * h), 0, fh - 1, 4095]),
+        pos_x=prng.choice([prng.randrange(fw + 2 * w * s), prng.randrange(4),
+                           fw - 1 - prng.randrange(4), 8191]),
+        pos_y=prng.choice([prng.randrange(fh + 2 * h * s), 0, fh - 1, 4095]), pos_k=k,
         capture=int(prng.random() < 0.85), box_en=int(prng.random() < 0.7),
         box_x=prng.randrange(fw + 8), box_y=prng.randrange(fh + 8), box_w=prng.randrange(2 * fw),
         box_h=prng.randrange(2 * fh), box_thick=prng.randrange(4), box_colour=prng.randrange(1 << 24))
@@ -38,14 +46,15 @@ def garbage_controls(prng):
     return {k: prng.randrange(1 << b) for k, b in SOF_BITS.items()}
 
 
-def random_moves(fw, fh, w, h):
-    """A generator of new ``pos_x``, ``pos_y``, ``capture`` values, as the
-    tracker core changes them at any time; half of them put the big window's
-    top row inside the frame, below line 0, where the decision waits for it."""
+def random_moves(fw, fh, w, h, ks=(0,), decim_max=4):
+    """A generator of new ``pos_x``, ``pos_y``, ``pos_k``, ``capture``
+    values, as the tracker core changes them at any time; half of them put
+    the big window's top row inside the frame, below line 0, where the
+    decision waits for it."""
     def move(prng):
-        c = random_controls(prng, fw, fh, w, h)
+        c = random_controls(prng, fw, fh, w, h, ks)
         if prng.random() < 0.5:
-            c["pos_y"] = h + prng.randrange(fh)
+            c["pos_y"] = (h << min(c["pos_k"], decim_max)) + prng.randrange(fh)
         return {k: c[k] for k in LINE_FIELDS}
     return move
 
@@ -65,7 +74,7 @@ def simulate(dut, beats, ctls, prng, *, idle=0.0, stall=0.0, big_stall=0.0, clea
     ``line_in``: per input beat, the ``pos_x``/``pos_y``/``capture`` values
     on the inputs while it was offered (what the reference must see)."""
     res = {"out": [], "big": [], "pulses": Counter(), "ready_low": 0, "status": {}, "t_in": [],
-           "t_out": [], "t_big": [], "line_in": []}
+           "t_out": [], "t_big": [], "line_in": [], "done_at": [], "abort_at": []}
     st = {"done": False, "cycle": 0}
     moves = moves or {}
     cur = dict.fromkeys(LINE_FIELDS, 0)     # the inputs until the source first sets them
@@ -128,6 +137,12 @@ def simulate(dut, beats, ctls, prng, *, idle=0.0, stall=0.0, big_stall=0.0, clea
             if mv and mr:
                 res["out"].append((md, mu, ml))
                 res["t_out"].append(st["cycle"])
+            # pulses and pixels sampled together: the pulses follow the
+            # transfers of the clocks before
+            if bd:
+                res["done_at"].append(len(res["big"]))
+            if ba:
+                res["abort_at"].append(len(res["big"]))
             if bv and br:
                 res["big"].append(tuple(int(x) for x in (bp.grey, bp.col, bp.row, bp.in_win,
                                                          bp.first, bp.last)))
@@ -146,7 +161,8 @@ def simulate(dut, beats, ctls, prng, *, idle=0.0, stall=0.0, big_stall=0.0, clea
 
 
 def check_against_model(dut, beats, ctls, res, clear_at=None):
-    model = FrontEndModel(dut.max_width, dut.max_height, dut.win_w, dut.win_h, dut.grey_bits)
+    model = FrontEndModel(dut.max_width, dut.max_height, dut.win_w, dut.win_h, dut.grey_bits,
+                          dut.decim_max)
     want = []
     k = 0
     for i, (wd, u, l) in enumerate(beats):
@@ -167,6 +183,9 @@ def check_against_model(dut, beats, ctls, res, clear_at=None):
     p = res["pulses"]
     assert (p["sof"], p["eof"], p["abort"]) == (model.sofs, model.eofs, model.aborts)
     assert p["done"] == sum(x[5] for x in exp_big)
+    # each pulse right behind its capture's pixels, before the next capture's
+    assert res["done_at"] == [i + 1 for i, x in enumerate(exp_big) if x[5]], "big_done timing"
+    assert res["abort_at"] == model.abort_at, "big_abort out of order with the pixels"
     return model
 
 
@@ -177,9 +196,10 @@ def first_diff(a, b):
     return f"lengths {len(a)} / {len(b)}"
 
 
-def fuzz_stream(prng, w, h, max_wb, max_h, n_frames, sizes):
+def fuzz_stream(prng, w, h, max_wb, max_h, n_frames, sizes, ks=(0,)):
     """Frames of a few sizes, some of them broken in every way the front end
-    must survive; returns beats and the controls of every start of frame."""
+    must survive, each captured at a step from ``ks``; returns beats and the
+    controls of every start of frame."""
     lines, ctls = [], []
     fw, fh = sizes[0]
     for _ in range(n_frames):
@@ -209,7 +229,7 @@ def fuzz_stream(prng, w, h, max_wb, max_h, n_frames, sizes):
         for line in fl:
             for _, u in line:
                 if u:
-                    ctls.append(random_controls(prng, fw, fh, w, h))
+                    ctls.append(random_controls(prng, fw, fh, w, h, ks))
         lines += fl
     lines.append([(0, 1), (0, 0)])   # a last start of frame completes a frame of unknown height
     ctls.append(default_controls())
@@ -240,14 +260,133 @@ def test_fuzz_against_reference(w, h, max_w, max_h, sizes, grey_bits, rng):
         assert len(dut.big.payload.grey) == 10
 
 
-def good_frames(prng, fw, fh, n, w, h, positions):
+#: ``pos_k`` values of the step sweeps, drawn uniformly: 0 to ``decim_max`` = 4 (the
+#: middle ones twice) and above it (taken as 4).
+STEPS = (0, 1, 1, 2, 2, 3, 3, 4, 5, 7)
+
+
+@pytest.mark.parametrize("w,h,max_w,max_h,sizes,grey_bits,ks", [
+    # every step; widths and heights that are and are not multiples of the cells
+    (8, 8, 64, 40, [(36, 21), (64, 40), (20, 7), (4, 18), (48, 33)], 8, STEPS),
+    (8, 16, 96, 40, [(92, 37), (64, 24)], 10, (1, 2, 3)),
+])
+def test_steps_fuzz_against_reference(w, h, max_w, max_h, sizes, grey_bits, ks, rng):
+    """The random broken streams of :func:`test_fuzz_against_reference` with
+    a random step per frame (and per move): the cells' means, partial cells
+    at the right and bottom edges, frames of unknown height after errors."""
+    prng = random.Random(int(rng.integers(2 ** 32)))
+    dut = VideoFrontEnd(max_width=max_w, max_height=max_h, win_w=w, win_h=h, grey_bits=grey_bits)
+    beats, ctls = fuzz_stream(prng, w, h, max_w // 4, max_h, 14, sizes, ks)
+    fw, fh = max(sizes)
+    res = simulate(dut, beats, ctls, prng, idle=0.2, stall=0.25, big_stall=0.3, churn=0.03,
+                   mover=random_moves(fw, fh, w, h, ks, dut.decim_max))
+    model = check_against_model(dut, beats, ctls, res)
+    assert sum(model.errors.values()) > 0 and model.frame_count > 0 and len(res["big"]) > 0, \
+        "the stream must exercise errors, complete frames and captures"
+    steps = {c["k"] for c in model.captures}
+    assert len(steps) >= 3 and steps - {0}, f"captures at steps {steps} only"
+    assert model.partial_cells > 0 and model.dones > 0
+
+
+def step_scenario():
+    """Frames of 36 x 37 pixels (neither a multiple of 8 or 16) captured at
+    several steps with 8 x 8 windows: per frame the values at its start of
+    frame, the changes ``{line: values}`` and the capture expected
+    (``pos_x``, ``pos_y``, ``k``, decision line), or None."""
+    def v(px, py, k, cap=1):
+        return dict(pos_x=px, pos_y=py, pos_k=k, capture=cap)
+    return [
+        # unknown height (first frame): the last line, 36, is the first of
+        # cell row 9: that partial row leaves when the frame turns out to end
+        (v(18, 33, 2), {}, (18, 33, 2, 0)),
+        # step and capture raised at line 3, before the top row 24 of k = 1
+        (v(10, 36, 0, 0), {3: v(20, 40, 1)}, (20, 40, 1, 24)),
+        # decided at line 0 at k = 3: a later step does not change it;
+        # partial cells at the right (x 32..35) and the bottom (y 32..36)
+        (v(30, 70, 3), {5: v(20, 40, 1)}, (30, 70, 3, 0)),
+        # k = 7 is taken as decim_max = 4: 3 columns, the last of 4 pixels
+        (v(35, 36, 7), {}, (35, 36, 4, 0)),
+        # the top row 16 of k = 2 passed at line 20 without capture: none
+        (v(10, 96, 2, 0), {20: v(10, 96, 2)}, None),
+    ]
+
+
+@pytest.mark.parametrize("timing", ["none", "random"])
+def test_steps_partial_cells_and_unknown_height(timing, rng):
+    """Directed frames of :func:`step_scenario`, then a framing error and a
+    frame of unknown height whose partial last cell row is flushed at the
+    next start of frame, followed at once by a capture of that frame."""
+    prng = random.Random(int(rng.integers(2 ** 32)))
+    w = h = 8
+    fw, fh = 36, 37
+    dut = VideoFrontEnd(max_width=64, max_height=fh, win_w=w, win_h=h)
+    lines, ctls, moves, expect = [], [], {}, []
+    nb = fw // 4
+    for sof, changes, e in step_scenario():
+        frame = np.array([[[prng.randrange(256) for _ in range(3)] for _ in range(fw)]
+                          for _ in range(fh)], dtype=np.uint8)
+        for y, vals in changes.items():
+            moves[(len(lines) + y) * nb] = vals
+        lines += frame_lines(frame)
+        c = random_controls(prng, fw, fh, w, h)
+        c.update(sof)
+        ctls.append(c)
+        expect.append(e)
+    # an early tlast on line 2, then two frames of 21 lines at k = 3: the
+    # first (unknown height) ends inside cell row 2, flushed at the second's
+    # start of frame, whose capture starts on its line 0
+    bad = frame_lines(np.zeros((3, fw, 3), dtype=np.uint8))
+    lines += bad[:2] + [bad[2][:3]]
+    ctls.append(default_controls(pos_x=20, pos_y=10, pos_k=1, capture=1))   # aborted
+    expect.append((20, 10, 1, 0))
+    for _ in range(2):
+        frame = np.array([[[prng.randrange(256) for _ in range(3)] for _ in range(fw)]
+                          for _ in range(21)], dtype=np.uint8)
+        lines += frame_lines(frame)
+        ctls.append(default_controls(pos_x=17, pos_y=9, pos_k=3, capture=1, grey_wr=90))
+        expect.append((17, 9, 3, 0))
+    # 1-beat lines at k = 2: one cell a line, the same accumulator on
+    # consecutive clocks
+    for _ in range(2):
+        frame = np.array([[[prng.randrange(256) for _ in range(3)] for _ in range(4)]
+                          for _ in range(21)], dtype=np.uint8)
+        lines += frame_lines(frame)
+        ctls.append(default_controls(pos_x=2, pos_y=30, pos_k=2, capture=1))
+        expect.append((2, 30, 2, 0))
+    # a missing start of frame, then a frame of unknown height whose capture
+    # (k = 1, top row 20, one column: the cell of x 34, 35) is one pixel of
+    # one line, its last, inside a cell row
+    lines += [[(0, 0)]]
+    frame = np.array([[[prng.randrange(256) for _ in range(3)] for _ in range(fw)]
+                      for _ in range(21)], dtype=np.uint8)
+    lines += frame_lines(frame)
+    ctls.append(default_controls(pos_x=51, pos_y=37, pos_k=1, capture=1))
+    expect.append((51, 37, 1, 20))
+    lines.append([(0, 1), (0, 0)])
+    ctls.append(default_controls())
+    beats = flatten_lines(lines)
+    kw = dict(idle=0.2, stall=0.25, big_stall=0.4) if timing == "random" else {}
+    res = simulate(dut, beats, ctls, prng, moves=moves, **kw)
+    model = check_against_model(dut, beats, ctls, res)
+    got = {c["sof"]: (c["pos_x"], c["pos_y"], c["k"], c["line"]) for c in model.captures}
+    assert got == {n: e for n, e in enumerate(expect) if e is not None}, got
+    # the last rows of the first frame and of those after the errors are flushed
+    assert model.flushes == 3 and model.partial_cells > 0
+    assert res["pulses"]["abort"] == 1 and res["pulses"]["done"] == len(expect) - 2
+    assert model.frame_count == len(expect) - 1
+
+
+def good_frames(prng, fw, fh, n, w, h, positions, step=0):
+    """``n`` good frames captured at ``positions`` (None: not captured) at
+    step ``2**step``, then a start of frame."""
     lines, ctls = [], []
     for k in range(n):
         frame = np.array([[[prng.randrange(256) for _ in range(3)] for _ in range(fw)]
                           for _ in range(fh)], dtype=np.uint8)
         lines += frame_lines(frame)
         c = random_controls(prng, fw, fh, w, h)
-        c.update(capture=1, pos_x=positions[k][0], pos_y=positions[k][1])
+        px, py = positions[k] or (0, 0)
+        c.update(capture=int(positions[k] is not None), pos_x=px, pos_y=py, pos_k=step)
         ctls.append(c)
     lines.append([(0, 1), (0, 0)])
     ctls.append(default_controls())
@@ -270,19 +409,41 @@ def test_latency_and_full_throughput(grey_bits, rng):
     assert res["ready_low"] == 0
 
 
-@pytest.mark.parametrize("w,h", [(8, 8), (16, 8)])
-def test_lines_of_8w_never_stall_the_video(w, h, rng):
+@pytest.mark.parametrize("w,h,k", [(8, 8, 0), (16, 8, 0), (8, 8, 1), (8, 8, 2), (8, 8, 3),
+                                   (8, 8, 4)])
+def test_lines_of_8w_never_stall_the_video(w, h, k, rng):
     """Frame width 8W at 4 pixels a clock with no blanking at all: the FIFO
-    must absorb every big-window line at every alignment, so tready stays
-    high whenever the consumers are always ready."""
+    must absorb every big-window line at every alignment of its cells, at
+    every step, so tready stays high whenever the consumers are always
+    ready. The height is not a multiple of the cells: the partial cell row
+    at the bottom leaves on the frame's last line (known height; the first
+    frame, of unknown height, is not captured: its partial row would be
+    flushed at the next start of frame, see ``docs/stream.md``)."""
     prng = random.Random(int(rng.integers(2 ** 32)))
-    fw, fh = 8 * w, 2 * h + 4
+    fw, fh = 8 * w, 2 * h + 5
     dut = VideoFrontEnd(max_width=fw, max_height=fh, win_w=w, win_h=h)
-    pos = [(w + a, h + 1) for a in range(4)] + [(fw - 1, fh - 1), (fw // 2 + 2, fh // 2)]
-    beats, ctls = good_frames(prng, fw, fh, len(pos), w, h, pos)
+    pos = [None] + [((w + a) << k, (h + 1) << k) for a in range(4)] + [
+        (fw - 1, fh - 1), (fw // 2 + 2, fh // 2)]
+    beats, ctls = good_frames(prng, fw, fh, len(pos), w, h, pos, k)
     res = simulate(dut, beats, ctls, prng)
-    check_against_model(dut, beats, ctls, res)
+    model = check_against_model(dut, beats, ctls, res)
+    assert {c["k"] for c in model.captures} == {k} and len(res["big"]) > 0
     assert res["ready_low"] == 0, f"s_axis_video_tready fell {res['ready_low']} times"
+
+
+@pytest.mark.parametrize("decim_max,pos_k", [(0, 5), (6, 7)])
+def test_decim_max_bounds(decim_max, pos_k, rng):
+    """``decim_max`` 0 (no step logic but the pass-through) and 6 (cells of
+    64 x 64, a frame of partial cells only): ``pos_k`` above it is taken as
+    it, exactly as the reference does."""
+    prng = random.Random(int(rng.integers(2 ** 32)))
+    w = h = 8
+    dut = VideoFrontEnd(max_width=64, max_height=24, win_w=w, win_h=h, decim_max=decim_max)
+    beats, ctls = good_frames(prng, 36, 21, 3, w, h, [(5, 7), (30, 20), (17, 3)], pos_k)
+    res = simulate(dut, beats, ctls, prng, big_stall=0.3)
+    model = check_against_model(dut, beats, ctls, res)
+    assert {c["k"] for c in model.captures} == {decim_max} and len(res["big"]) > 0
+    assert (model.partial_cells > 0) == (decim_max > 0)
 
 
 def test_slow_big_consumer_back_pressures_video(rng):
@@ -415,6 +576,10 @@ def test_position_taken_late(fw, h, timing, rng):
     (dict(win_h="64"), TypeError, "win_h='64'"),
     (dict(win_w=True), TypeError, "win_w=True"),
     (dict(grey_bits=12), ValueError, "grey_bits=12"),
+    (dict(decim_max=7), ValueError, "decim_max=7"),
+    (dict(decim_max=-1), ValueError, "decim_max=-1"),
+    (dict(decim_max=2.0), TypeError, "decim_max=2.0"),
+    (dict(decim_max=True), TypeError, "decim_max=True"),
 ])
 def test_bad_parameters(kw, exc, match):
     with pytest.raises(exc, match=match):
@@ -424,5 +589,7 @@ def test_bad_parameters(kw, exc, match):
 def test_properties():
     d = VideoFrontEnd()
     assert d.fifo_depth == 2 * 64 // 4 + 2
-    assert d.latency == 4
+    assert d.latency == 4 and d.big_latency == 9
+    assert d.decim_max == FixedParams.decim_max and len(d.pos_k) == DECIM_WIDTH
     assert all(hasattr(d, k) for k in CONTROL_FIELDS)
+    assert VideoFrontEnd(decim_max=0).decim_max == 0 and VideoFrontEnd(decim_max=6).decim_max == 6

@@ -6,6 +6,7 @@ import pytest
 
 from rtl.stream.box_model import (big_window_pixels, beats_to_frame, box_mask, draw_box,
                                   frame_to_beats, pack_pixel, read_back_window, unpack_pixel)
+from rtl.stream.decim_model import decimate, decimated_window
 from rtl.stream.frontend_model import (FrontEndModel, default_controls, flatten_lines,
                                        frame_lines, window_top)
 from rtl.stream.grey_model import grey_model
@@ -174,12 +175,12 @@ def test_reference_takes_the_position_at_the_window_top():
             yield m.decided
 
     def v(py, cap):
-        return dict(pos_x=8, pos_y=py, capture=cap)
+        return dict(pos_x=8, pos_y=py, pos_k=0, capture=cap)
 
     # top row 12 at the start of frame, moved to 16 at line 5, capture raised
     # at line 14: decided and captured at line 16
     dec = list(frame(default_controls(**v(20, 0)), {5: v(24, 0), 14: v(24, 1)}))
-    assert dec.index(True) == 16 and m.captures[-1] == dict(sof=0, line=16, pos_x=8, pos_y=24)
+    assert dec.index(True) == 16 and m.captures[-1] == dict(sof=0, line=16, pos_x=8, pos_y=24, k=0)
     # raised at line 13 for a top row of 12: decided without capture at 12,
     # later changes ignored
     n = len(m.captures)
@@ -187,10 +188,114 @@ def test_reference_takes_the_position_at_the_window_top():
     assert dec.index(True) == 12 and len(m.captures) == n
     # window from row 0: decided at the start of frame
     dec = list(frame(default_controls(**v(3, 1)), {1: v(20, 1)}))
-    assert all(dec) and m.captures[-1] == dict(sof=2, line=0, pos_x=8, pos_y=3)
+    assert all(dec) and m.captures[-1] == dict(sof=2, line=0, pos_x=8, pos_y=3, k=0)
     # top row below the frame: never decided, no capture
     n = len(m.captures)
     dec = list(frame(default_controls(**v(fh + h, 1)), {}))
     assert not any(dec) and len(m.captures) == n
     with pytest.raises(ValueError, match="lack"):
         m.beat(0, 1, 0, dict(pos_x=0))
+
+
+def big_window_cells(grey, px, py, k, w, h):
+    """Brute force: the big window's cells at step ``2**k`` that hold at
+    least one frame pixel, raster order, as (grey, col, row, in_win) with
+    grey ``(sum of the cell's frame pixels + (s*s >> 1)) >> 2k``."""
+    fh, fw = grey.shape
+    s = 1 << k
+    cu, cv = px >> k, py >> k
+    out = []
+    for v in range(max(cv - h, 0), cv + h):
+        for u in range(max(cu - w, 0), cu + w):
+            if u * s >= fw or v * s >= fh:
+                continue
+            total = int(grey[v * s:(v + 1) * s, u * s:(u + 1) * s].astype(np.int64).sum())
+            inw = cu - w // 2 <= u < cu + w // 2 and cv - h // 2 <= v < cv + h // 2
+            out.append(((total + (s * s >> 1)) >> (2 * k), u - (cu - w), v - (cv - h), inw))
+    return out
+
+
+@pytest.mark.parametrize("k", [0, 1, 2, 3, 4])
+def test_reference_cells_are_the_decimated_frame(k, rng):
+    """At every step the capture of a good frame is the big window's cells in
+    raster order with ``first``/``last`` on the first and last: the whole
+    cells are ``decimate(grey, k)`` at ``(col + cu - W, row + cv - H)``, the
+    partial ones at the right and bottom edges the rounded sum of the pixels
+    present. Frames of known height (the last line is known) and of unknown
+    height (the partial last row leaves at the next start of frame) alike;
+    ``pos_k`` above ``decim_max`` is ``decim_max``."""
+    w = h = 8
+    s = 1 << k
+    dmax = 4
+    whole = partial = 0
+    for trial in range(12):
+        fw = 4 * int(rng.integers(1, 24))
+        fh = int(rng.integers(1, 50))
+        px = int(rng.integers(0, fw + w * s))
+        py = int(rng.integers(0, fh + h * s))
+        known = trial % 2 == 1
+        frame = rng.integers(0, 256, (fh, fw, 3), dtype=np.uint8)
+        weights = tuple(int(x) for x in rng.integers(0, 256, 3))
+        grey_bits = 10 if trial % 3 == 0 else 8
+        model = FrontEndModel(96, 64, w, h, grey_bits, dmax)
+        pos_k = k if k < dmax else int(rng.integers(dmax, 8))
+        ctl = default_controls(grey_wr=weights[0], grey_wg=weights[1], grey_wb=weights[2],
+                               pos_x=px, pos_y=py, pos_k=pos_k, capture=1)
+        frames = [frame, frame] if known else [frame]
+        frames.append(np.zeros((1, fw, 3), dtype=np.uint8))   # the next start of frame
+        run_model(frames, [ctl] * (len(frames) - 1) + [default_controls()], model)
+        grey = grey_model(frame, weights, grey_bits)
+        pix = [p for p, f in zip(model.pixels, model.pixel_sof) if f == len(frames) - 2]
+        ref = big_window_cells(grey, px, py, k, w, h)
+        assert [p[:4] for p in pix] == ref, f"trial {trial}: {fw}x{fh} centre ({px}, {py})"
+        if not pix:
+            continue
+        assert [p[4] for p in pix] == [True] + [False] * (len(pix) - 1)
+        assert [p[5] for p in pix] == [False] * (len(pix) - 1) + [True]
+        cap, = [c for c in model.captures if c["sof"] == len(frames) - 2]
+        assert cap["line"] == window_top(py, h, k) and cap["k"] == k
+        if fw >> k and fh >> k:
+            dec = decimate(grey, k)
+            cu, cv = px >> k, py >> k
+            for g, col, row, *_ in pix:
+                u, v = col + cu - w, row + cv - h
+                if u < fw >> k and v < fh >> k:
+                    assert g == dec[v, u]
+                    whole += 1
+                else:
+                    partial += 1
+    assert whole > 0 and (partial > 0 or k == 0)
+
+
+def test_reference_window_reads_back_the_decimated_window(rng):
+    """A capture at step 2**k centred on a clamped position gives, with the
+    edge replication of ``window_model`` in cells, ``decimated_window``."""
+    w = h = 8
+    for k in (1, 2, 3):
+        fh, fw = 8 * (1 << k) + 3, 4 * (5 << k) + 4
+        frame = rng.integers(0, 256, (fh, fw, 3), dtype=np.uint8)
+        grey = grey_model(frame, (77, 150, 29), 8)
+        for _ in range(4):
+            cx, cy = int(rng.integers(0, fw)), int(rng.integers(0, fh))
+            model = FrontEndModel(256, 64, w, h, 8, 4)
+            run_model([frame, np.zeros((1, fw, 3), dtype=np.uint8)],
+                      [default_controls(pos_x=cx, pos_y=cy, pos_k=k, capture=1),
+                       default_controls()], model)
+            cap = {(p[2], p[1]): p[0] for p in model.pixels}
+            dw, dh = fw >> k, fh >> k
+            cu, cv = cx >> k, cy >> k
+            # the cells of the tracking window, edge cells replicated
+            got = np.array([[cap[(min(max(v, 0), dh - 1) - (cv - h),
+                                  min(max(u, 0), dw - 1) - (cu - w))]
+                             for u in range(cu - w // 2, cu + w // 2)]
+                            for v in range(cv - h // 2, cv + h // 2)])
+            np.testing.assert_array_equal(got, decimated_window(grey, cx, cy, k, w, h))
+
+
+def test_window_top_at_a_step():
+    assert window_top(20, 8) == 12
+    assert window_top(20, 8, 1) == 4          # cell row 10 - 8 = 2, line 4
+    assert window_top(39, 8, 2) == 4          # cell row 9 - 8 = 1
+    assert window_top(100, 8, 3) == 32        # cell row 12 - 8 = 4
+    assert window_top(60, 8, 3) == 0
+    assert all(window_top(y, 8, k) % (1 << k) == 0 for y in range(300) for k in range(5))
