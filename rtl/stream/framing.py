@@ -74,6 +74,11 @@ class FrameTracker(wiring.Component):
     frame_w : Out(X_WIDTH), frame_h : Out(Y_WIDTH)
         Registered: size of the last complete frame (widths of
         :mod:`rtl.spec.params`).
+    size_w : Out(X_WIDTH), size_h : Out(Y_WIDTH)
+        ``frame_w``, ``frame_h`` with a frame completed by this beat already
+        counted: the ``tuser`` that ends the first frame after a reset makes
+        its size known in that very beat, so a capture that starts on the
+        new frame's line 0 can be asked for then, not a frame later.
     """
 
     def __init__(self, max_width=BUILD_MAX_WIDTH, max_height=BUILD_MAX_HEIGHT):
@@ -88,6 +93,7 @@ class FrameTracker(wiring.Component):
             "complete_prev": Out(1),
             **{f"err_{name}": Out(1) for name in FRAMING_ERRORS},
             "in_sync": Out(1), "frame_w": Out(X_WIDTH), "frame_h": Out(Y_WIDTH),
+            "size_w": Out(X_WIDTH), "size_h": Out(Y_WIDTH),
         })
 
     @property
@@ -159,6 +165,12 @@ class FrameTracker(wiring.Component):
                     m.d.sync += wb.eq(bx + 1)
             with m.Else():
                 m.d.sync += [xb.eq(bx + 1), y.eq(by)]
+        end_w = Mux(line0, bx + 1, wb) << 2
         with m.If(self.frame_end):
-            m.d.sync += [self.frame_w.eq(Mux(line0, bx + 1, wb) << 2), self.frame_h.eq(by + 1)]
+            m.d.sync += [self.frame_w.eq(end_w), self.frame_h.eq(by + 1)]
+        m.d.comb += [
+            self.size_w.eq(Mux(self.complete_prev, wb << 2,
+                               Mux(self.frame_end, end_w, self.frame_w))),
+            self.size_h.eq(Mux(self.complete_prev, y, Mux(self.frame_end, by + 1, self.frame_h))),
+        ]
         return m

@@ -438,7 +438,7 @@ class VideoFrontEnd(wiring.Component):
         ]
         m.d.comb += [
             s.big_done.eq(acc.done), s.big_abort.eq(acc.abort),
-            s.in_sync.eq(tr.in_sync), s.frame_w.eq(tr.frame_w), s.frame_h.eq(tr.frame_h),
+            s.in_sync.eq(tr.in_sync), s.frame_w.eq(tr.size_w), s.frame_h.eq(tr.size_h),
         ]
         for name in ERROR_PORTS:
             cnt, ev = getattr(s, name), getattr(tr, name)
