@@ -34,6 +34,10 @@ def pytest_runtest_makereport(item, call):
 #: everything else instead of queueing behind each other.
 LONG = ("cocotb_tests/test_system.py::test_system[icarus]",
         "cocotb_tests/test_system.py::test_system[verilator]")
+#: The test paired with the longest at the head of the first worker: it runs
+#: after the Icarus case on that worker, so it should take a second, not
+#: the first collected test's ten (Icarus's own AXI4-Lite regression).
+QUICK_PARTNER = "tests/test_spdx.py"
 
 
 def pytest_collection_modifyitems(session, config, items):
@@ -44,7 +48,9 @@ def pytest_collection_modifyitems(session, config, items):
     long = [by_id[n] for n in LONG if n in by_id]
     rest = [it for it in items if it.nodeid not in LONG]
     if len(long) == len(LONG) and rest:
-        items[:] = [long[0], rest[0], *long[1:], *rest[1:]]
+        quick = next((it for it in rest if it.nodeid.startswith(QUICK_PARTNER)), rest[0])
+        rest.remove(quick)
+        items[:] = [long[0], quick, *long[1:], *rest]
 
 
 def _group(nodeid):
