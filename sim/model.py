@@ -52,7 +52,7 @@ from rtl.stream.window_model import clamp_position
 from rtl.update_model import divide_model, update_model
 from sim import kernel as ckernel
 from sw_ps.driver import psr_threshold_q
-from sw_ps.init import InitConfig, init_filter, quantise_ab, sampling_step
+from sw_ps.init import InitConfig, box_sampling_step, init_filter, quantise_ab
 from sw_ps.frames import box_at, box_centre, check_box, check_frame
 
 __all__ = ["FixedTracker", "StepResult", "Flags"]
@@ -249,7 +249,7 @@ class FixedTracker:
 
     def init(self, frame, box, decim=None):
         """Initialise on ``box = (x, y, w, h)`` in ``frame``, at the sampling
-        step ``2**decim`` (None: :func:`sw_ps.init.sampling_step` of the box,
+        step ``2**decim`` (None: :func:`sw_ps.init.box_sampling_step`,
         as the PS driver chooses it)."""
         check_frame(frame)
         check_box(box, frame.shape)
@@ -259,9 +259,7 @@ class FixedTracker:
         self.pos = (cx, cy)
         self.velocity = (0, 0)
         if decim is None:
-            # the PS driver is given the box size in whole pixels
-            decim = (sampling_step(int(round(box[2])), int(round(box[3])), self.params)
-                     if self.adaptive else 0)
+            decim = box_sampling_step(box, self.params) if self.adaptive else 0
         self.decim = fit_decim(check_decim(decim, self.params.decim_max), fw, fh)
         self.size = (float(box[2]), float(box[3]))
         patch = self.patch(frame, cx, cy)

@@ -28,7 +28,7 @@ from sw_ps.frames import box_at, box_centre, check_box, check_frame
 from .float_ref import (fft_scaled, filter_from_ab, gauss_spectrum, preprocess_float,
                         psr_float, response_float)
 from rtl.spec.regmap import COAST_RATE_RESET, COAST_RATE_WIDTH
-from .init import InitConfig, init_from_grey, sampling_step
+from .init import InitConfig, box_sampling_step, init_from_grey
 
 __all__ = ["FloatTracker", "FloatStep", "GREY_MODES"]
 
@@ -132,7 +132,7 @@ class FloatTracker:
         self.size = (float(box[2]), float(box[3]))
         self.velocity = (0.0, 0.0)
         if decim is None:
-            decim = sampling_step(int(round(box[2])), int(round(box[3])), p) if self.adaptive else 0
+            decim = box_sampling_step(box, p) if self.adaptive else 0
         self.decim = fit_decim(check_decim(decim, p.decim_max), fw, fh)
         # the patch in the grey of every other window: with "fixed" the one
         # the PL would hand to the PS

@@ -34,7 +34,8 @@ from rtl.stream.grey_model import check_grey, grey_units
 from .float_ref import fft_scaled, gauss_canvas, preprocess_float
 
 __all__ = ["InitConfig", "init_filter", "init_from_grey", "quantise", "quantise_ab",
-           "dequantise", "sampling_step", "WINDOW_PER_TARGET"]
+           "dequantise", "sampling_step", "box_sampling_step",
+           "WINDOW_PER_TARGET"]
 
 
 class InitConfig:
@@ -102,6 +103,13 @@ def sampling_step(box_w, box_h, params=None):
     want = WINDOW_PER_TARGET * math.sqrt(float(box_w) * float(box_h))
     k = round(math.log2(want / math.sqrt(p.win_w * p.win_h)))
     return int(min(max(k, 0), p.decim_max))
+
+
+def box_sampling_step(box, params=None):
+    """:func:`sampling_step` of an ``(x, y, w, h)`` box as the PS driver is
+    given it: the size in whole pixels (the models use this, so that they
+    start at the step the driver writes to ``INIT_POS.decim``)."""
+    return sampling_step(int(round(box[2])), int(round(box[3])), params)
 
 
 def _check_shape(patch, params):

@@ -9,7 +9,7 @@ from rtl.spec import layout
 from rtl.spec.regmap import by_name
 from sw_ps import regs
 
-__all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches"]
+__all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches", "step_matches"]
 
 #: Box line thickness the PS sets (pixels).
 BOX_THICKNESS = 2
@@ -39,3 +39,12 @@ def h_mismatches(got, model, parts):
     want = {layout.PART_A_RE: model.a_re, layout.PART_A_IM: model.a_im, layout.PART_B: model.b,
             layout.PART_H_RE: model.h_re, layout.PART_H_IM: model.h_im}
     return sum(int(x) != int(y) for p in parts for x, y in zip(got[p].flat, want[p].flat))
+
+
+def step_matches(res, r):
+    """A frame's result as the PS read it (:class:`sw_ps.ops.FrameResult`)
+    equals the model's step (:class:`sim.model.StepResult`): position, step,
+    peak, PSR, coasting and velocity."""
+    return ((res.cx, res.cy, res.decim) == (r.cx, r.cy, r.k) and res.peak == r.peak
+            and res.psr == r.psr and res.coasting == r.coasting
+            and tuple(res.velocity) == tuple(r.velocity))

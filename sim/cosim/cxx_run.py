@@ -23,7 +23,7 @@ import numpy as np
 from rtl.spec import layout
 from rtl.spec.params import FixedParams
 from rtl.stream.box_model import draw_box
-from sim.cosim.checks import BOX_RGB, BOX_THICKNESS, box_for, h_mismatches
+from sim.cosim.checks import BOX_RGB, BOX_THICKNESS, box_for, h_mismatches, step_matches
 from sim.cosim.cxx_sim import TIMEOUT, CxxSim
 from sim.cosim.rtl_run import RtlStep, check_frame_size
 from sw_ps import driver, regs
@@ -183,9 +183,7 @@ def _track(bench, model, frames, params, progress):
     for k in range(1, len(frames)):
         res = bench.read_result()
         r = model.step(frames[k])
-        ok = ((res.cx, res.cy, res.decim) == (r.cx, r.cy, r.k) and res.peak == r.peak
-              and res.psr == r.psr and res.coasting == r.coasting
-              and tuple(res.velocity) == tuple(r.velocity))
+        ok = step_matches(res, r)
         steps.append(dict(frame=k, rtl=[res.cx, res.cy], model=[r.cx, r.cy], decim=res.decim,
                           model_decim=r.k, peak=res.peak,
                           model_peak=r.peak, psr=res.psr, model_psr=r.psr, cycles=res.cycles,

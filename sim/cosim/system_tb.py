@@ -29,7 +29,7 @@ from rtl.flow.simulators import cocotb_params
 from rtl.spec import layout, timing
 from rtl.spec.params import FixedParams
 from rtl.stream.box_model import draw_box
-from sim.cosim.checks import BOX_RGB, BOX_THICKNESS, box_for
+from sim.cosim.checks import BOX_RGB, BOX_THICKNESS, box_for, step_matches
 from sim.cosim.checks import h_mismatches as _h_mismatches
 from sim.cosim.ps_runner import CocotbRunner
 from sim.model import FixedTracker
@@ -174,9 +174,7 @@ async def track(tb, model, frames, params):
     for k in range(1, len(frames)):
         res = await tb.read_result()
         r = model.step(frames[k])
-        ok = ((res.cx, res.cy, res.decim) == (r.cx, r.cy, r.k) and res.peak == r.peak
-              and res.psr == r.psr and res.coasting == r.coasting
-              and tuple(res.velocity) == tuple(r.velocity))
+        ok = step_matches(res, r)
         steps.append(dict(frame=k, rtl=[res.cx, res.cy], model=[r.cx, r.cy], peak=res.peak,
                           model_peak=r.peak, psr=res.psr, model_psr=r.psr, cycles=res.cycles,
                           flags=res.flags, match=ok))

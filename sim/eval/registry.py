@@ -276,7 +276,7 @@ def build_tracker(name, opts=None):
     """
     opts = opts or EvalOptions()
     if name.startswith(COAST_PREFIX):
-        return _build_fixed(name, opts, opts.psr_threshold, coast=_parse_coast_name(name))
+        return spec_of(name).build(name, opts)
     if name.startswith(SWEEP_PREFIX):
         t, hold = _parse_sweep_name(name)
         return _build_fixed(name, opts, t, hold)
