@@ -46,7 +46,11 @@ from .cmul import CorrelationMultiplier
 from .coef_store import CoefStore
 from .fft.fft2d import FFT2D
 from .spec.params import X_WIDTH, Y_WIDTH, FixedParams
-from .spec.regmap import COAST_RATE_WIDTH, DECIM_WIDTH, VELOCITY_WIDTH
+from .spec.regmap import (COAST_RATE_WIDTH, DECIM_WIDTH, SCALE_LIMIT_WIDTH, SCALE_MARGIN_FRAC,
+                          SCALE_MARGIN_WIDTH, SCALE_STEP_FRAC, SCALE_STEP_WIDTH, SIZE_FRAC,
+                          SIZE_WIDTH, VELOCITY_WIDTH, by_name)
+from .spec.params import BOX_SIZE_WIDTH
+from .seqmul import SeqMultiplier
 from .stream import widthconv
 from .patch_store import PatchStore
 from .peak import PeakPsr
@@ -117,11 +121,17 @@ class TrackerCore(wiring.Component):
             "init_x": In(X_WIDTH), "init_y": In(Y_WIDTH), "init_k": In(DECIM_WIDTH),
             "psr_threshold": In(p.psr_width),
             "coast_threshold": In(p.psr_width), "coast_rate": In(COAST_RATE_WIDTH),
+            "scale_step": In(SCALE_STEP_WIDTH), "scale_limit": In(SCALE_LIMIT_WIDTH),
+            "scale_margin": In(SCALE_MARGIN_WIDTH),
+            "box_w": In(BOX_SIZE_WIDTH), "box_h": In(BOX_SIZE_WIDTH),
             # status (registers)
             "busy": Out(1), "patch_ready": Out(1), "h_ready": Out(1), "updated": Out(1),
             "coasting": Out(1),
             "vel_x": Out(signed(VELOCITY_WIDTH)), "vel_y": Out(signed(VELOCITY_WIDTH)),
             "peak": Out(signed(p.fft_width)), "psr": Out(p.psr_width), "cycles": Out(32),
+            "size_w": Out(SIZE_WIDTH, init=by_name("BOX_SIZE").field("w").reset << SIZE_FRAC),
+            "size_h": Out(SIZE_WIDTH, init=by_name("BOX_SIZE").field("h").reset << SIZE_FRAC),
+            "scale_z": Out(p.scale_frac + 2, init=1 << p.scale_frac), "scale_n": Out(signed(8)),
             "ev_frame_done": Out(1), "ev_patch_done": Out(1), "ev_h_done": Out(1),
             "ev_fft_overflow": Out(1), "ev_cmul_overflow": Out(1), "ev_coef_saturated": Out(1),
             "ev_div_by_zero": Out(1), "ev_pre_overflow": Out(1), "ev_overrun": Out(1),
@@ -151,18 +161,22 @@ class TrackerCore(wiring.Component):
         wiring.connect(m, wiring.flipped(self.bram_patch), ps.bram)
 
         # -- big-window buffer: written by the front end, read by the reader;
-        #    one grey pixel a word, at (row, col) --
-        big = Memory(shape=p.grey_bits, depth=p.big_w * p.big_h, init=[])
-        m.submodules.big = big
-        bw = big.write_port()
-        br = big.read_port()
-        m.d.comb += [
-            self.big.ready.eq(1),
-            bw.addr.eq(Cat(self.big.payload.col, self.big.payload.row)),
-            bw.data.eq(self.big.payload.grey),
-            bw.en.eq(self.big.valid),
-            br.addr.eq(rd.mem_addr), br.en.eq(rd.mem_en), rd.mem_data.eq(br.data),
-        ]
+        #    one grey pixel a word, in four banks by (row, col) parity so that
+        #    the reader fetches the 4 corners of a bilinear sample at once --
+        col_in, row_in = self.big.payload.col, self.big.payload.row
+        m.d.comb += self.big.ready.eq(1)
+        for b in range(4):
+            bank = Memory(shape=p.grey_bits, depth=p.big_w * p.big_h // 4, init=[])
+            m.submodules[f"big{b}"] = bank
+            bw = bank.write_port()
+            br = bank.read_port()
+            m.d.comb += [
+                bw.addr.eq(Cat(col_in[1:], row_in[1:])),
+                bw.data.eq(self.big.payload.grey),
+                bw.en.eq(self.big.valid & (col_in[0] == (b & 1)) & (row_in[0] == (b >> 1))),
+                br.addr.eq(getattr(rd, f"mem_addr{b}")), br.en.eq(rd.mem_en),
+                getattr(rd, f"mem_data{b}").eq(br.data),
+            ]
 
         # -- position and the frame it belongs to -----------------------------
         pos_x = Signal(signed(COORD))
@@ -236,26 +250,40 @@ class TrackerCore(wiring.Component):
 
         # the reader and the big window work on cells of 2^cap_k pixels
         # (rtl/stream/decim_model.py): centres are the cells of the
-        # full-resolution positions, the frame has fw >> k whole cells
-        def start_reader(cx, cy, patch=0):
+        # full-resolution positions, the frame has fw >> k whole cells; a
+        # window is read at the scale z (rtl/scale_model.py)
+        one = 1 << p.scale_frac
+
+        def start_reader(cx, cy, z, patch=0):
             m.d.comb += [rd.start.eq(1), rd.cx.eq(cx >> cap_k), rd.cy.eq(cy >> cap_k),
                          rd.bx.eq((cap_x >> cap_k) - W), rd.by.eq((cap_y >> cap_k) - H),
-                         rd.fw.eq(fw >> cap_k), rd.fh.eq(fh >> cap_k), rd.patch.eq(patch)]
+                         rd.fw.eq(fw >> cap_k), rd.fh.eq(fh >> cap_k), rd.patch.eq(patch),
+                         rd.z.eq(z)]
 
         patch_idx = Signal(range(p.patch_w * p.patch_h))
         fft_in_last = fft.i.valid & fft.i.ready & fft.i.payload.last
         fft_out_last = fft.o.valid & fft.o.ready & fft.o.payload.last
-        thr_ok = (self.psr_threshold == 0) | (pk.psr >= self.psr_threshold)
-        peak_x = self._new_coordinate(m, "peak_x", cap_x, cap_k, pk.dx, pk.sub_x)
-        peak_y = self._new_coordinate(m, "peak_y", cap_y, cap_k, pk.dy, pk.sub_y)
+
+        sc = self._scale_search(m, cap_k)
+        best = sc["best"]
+        thr_ok = (self.psr_threshold == 0) | (best["psr"] >= self.psr_threshold)
+        mul_x, mul_y = sc["mul_x"], sc["mul_y"]
+        peak_x = self._new_coordinate(m, "peak_x", cap_x, cap_k, mul_x.p)
+        peak_y = self._new_coordinate(m, "peak_y", cap_y, cap_k, mul_y.p)
         # occlusion hold: below COAST_THRESHOLD the window coasts at the
         # smoothed velocity and the filter is left alone
         coast = Signal()
-        m.d.comb += coast.eq((self.coast_threshold != 0) & (pk.psr < self.coast_threshold))
+        m.d.comb += coast.eq((self.coast_threshold != 0) & (best["psr"] < self.coast_threshold))
         f = p.subpix_frac
         coast_x = cap_x + ((self.vel_x + (1 << (f - 1))) >> f)
         coast_y = cap_y + ((self.vel_y + (1 << (f - 1))) >> f)
         coasting = Signal()      # this frame coasts (set with new_x/new_y)
+        # the scale the update reads and the frame ends at: the winner's when
+        # the peak moved the window, else the current one
+        scaled = Signal()
+        z_new = Signal.like(self.scale_z)
+        m.d.comb += [scaled.eq(self.track & ~coast),
+                     z_new.eq(Mux(scaled, best["z"], self.scale_z))]
 
         vel_x_next = self._velocity(m, "vel_x", self.vel_x, new_x - cap_x)
         vel_y_next = self._velocity(m, "vel_y", self.vel_y, new_y - cap_y)
@@ -263,11 +291,12 @@ class TrackerCore(wiring.Component):
         with m.FSM(name="seq") as seq:
             with m.State("IDLE"):
                 with m.If(captured & patch_pending):
-                    start_reader(cap_x, cap_y, patch=1)
+                    start_reader(cap_x, cap_y, one, patch=1)
                     m.d.sync += [patch_idx.eq(0), captured.eq(0), patch_pending.eq(0)]
                     m.next = "P_COPY"
                 with m.Elif(captured & self.operate):
-                    start_reader(cap_x, cap_y)
+                    start_reader(cap_x, cap_y, self.scale_z)
+                    m.d.comb += sc["start"].eq(1)
                     m.d.sync += [in_sel.eq(0), out_sel.eq(OUT_CMUL), captured.eq(0), cyc.eq(0),
                                  counting.eq(1)]
                     m.next = "T_READ2"
@@ -281,7 +310,7 @@ class TrackerCore(wiring.Component):
                 # second pass of the same window; the preprocessor holds it
                 # until its statistics are ready
                 with m.If(~rd.busy):
-                    start_reader(cap_x, cap_y)
+                    start_reader(cap_x, cap_y, sc["pass_z"])
                     m.next = "T_WAIT"
             with m.State("T_WAIT"):
                 with m.If(fft_in_last & ~in_sel):
@@ -289,23 +318,35 @@ class TrackerCore(wiring.Component):
                 with m.If(fft_out_last & (out_sel == OUT_CMUL)):
                     m.d.sync += out_sel.eq(OUT_PEAK)
                 with m.If(pk.done):
+                    m.d.comb += sc["pass_done"].eq(1)
+                    # the next scale, if any, reads the same big window
+                    with m.If(sc["next_valid"]):
+                        start_reader(cap_x, cap_y, sc["next_z"])
+                        m.d.sync += [in_sel.eq(0), out_sel.eq(OUT_CMUL)]
+                        m.next = "T_READ2"
+                    with m.Else():
+                        m.next = "T_POS"
+            with m.State("T_POS"):
+                # the winner's displacement in cells (two shift-and-add
+                # multipliers started by the scale search)
+                with m.If(mul_x.done):
                     nx = Mux(self.track, Mux(coast, coast_x, peak_x), cap_x)
                     ny = Mux(self.track, Mux(coast, coast_y, peak_y), cap_y)
                     cx = Mux(nx < 0, 0, Mux(nx >= fw, fw - 1, nx))
                     cy = Mux(ny < 0, 0, Mux(ny >= fh, fh - 1, ny))
-                    m.d.sync += [new_x.eq(cx), new_y.eq(cy), self.peak.eq(pk.peak),
-                                 self.psr.eq(pk.psr), coasting.eq(coast)]
+                    m.d.sync += [new_x.eq(cx), new_y.eq(cy), self.peak.eq(best["peak"]),
+                                 self.psr.eq(best["psr"]), coasting.eq(coast)]
                     with m.If(self.update & thr_ok & ~coast):
                         m.d.sync += [do_update.eq(1), in_sel.eq(0), out_sel.eq(OUT_UPD)]
                         m.d.comb += up.start_update.eq(1)
-                        start_reader(cx, cy)
+                        start_reader(cx, cy, z_new)
                         m.next = "U_READ2"
                     with m.Else():
                         m.d.sync += do_update.eq(0)
                         m.next = "FINISH"
             with m.State("U_READ2"):
                 with m.If(~rd.busy):
-                    start_reader(new_x, new_y)
+                    start_reader(new_x, new_y, z_new)
                     m.next = "U_WAIT"
             with m.State("U_WAIT"):
                 with m.If(up.done):
@@ -332,6 +373,8 @@ class TrackerCore(wiring.Component):
                              self.coasting.eq(coasting), self.cycles.eq(cyc), counting.eq(0)]
                 with m.If(self.track & ~coasting):
                     m.d.sync += [self.vel_x.eq(vel_x_next), self.vel_y.eq(vel_y_next)]
+                    self._scale_step_taken(m, sc)
+                self._renormalise(m, z_new, cap_k, pos_k)
                 m.d.comb += self.ev_frame_done.eq(1)
                 m.next = "IDLE"
         # a command sent while busy is kept (set after the FSM: a new one
@@ -367,21 +410,129 @@ class TrackerCore(wiring.Component):
         ]
         return m
 
-    def _new_coordinate(self, m, name, c, k, d, sub):
-        """The new full-resolution coordinate of a peak at ``d`` cells plus
-        ``sub`` (Q.subpix_frac cells) from the cell of ``c`` at step ``2^k``,
-        before the frame clamp (:func:`rtl.position_model.new_coordinate`)."""
-        f = self.params.subpix_frac
-        t = Signal(signed(COORD + f + 1), name=f"{name}_t")   # Q.f full-resolution pixels
+    def _new_coordinate(self, m, name, c, k, prod):
+        """The new full-resolution coordinate from ``prod = ((d << F) + sub)
+        * z``, the winner's peak in Q.(F + scale_frac) cells, from the cell of
+        ``c`` at step ``2^k``, before the frame clamp
+        (:func:`rtl.scale_model.scaled_coordinate`)."""
+        p = self.params
+        f, zf = p.subpix_frac, p.scale_frac
+        tc = Signal(signed(len(prod) - zf + 1), name=f"{name}_tc")   # Q.f cells
+        t = Signal(signed(COORD + f + 2), name=f"{name}_t")          # Q.f full-resolution pixels
         v = Signal(signed(COORD + 1), name=name)
         # the cell's middle (2^k - 1) / 2 in Q.f is (2^k - 1) << (f - 1)
         last = Signal(COORD, name=f"{name}_last")    # 2^k - 1
         m.d.comb += [
-            t.eq(((d << f) + sub) << k),
+            tc.eq((prod + (1 << (zf - 1))) >> zf),
+            t.eq(tc << k),
             last.eq((Const(1, COORD) << k) - 1),
             v.eq(((c >> k) << k) + ((t + (last << (f - 1)) + (1 << (f - 1))) >> f)),
         ]
         return v
+
+    def _scale_search(self, m, k):
+        """The passes of a frame and their winner (:mod:`rtl.scale_model`).
+
+        ``start`` (the centre pass begins) starts three shift-and-add
+        products by SCALE.step (of z and of the two SIZE axes; 9 clocks, long
+        before the centre pass ends). At each ``pass_done`` (the peak unit's
+        result) the pass is kept if it wins, and ``next_valid``/``next_z``
+        say which scale runs next; after the last pass two more products
+        (the winner's displacement times its z, ``mul_x``/``mul_y``) start.
+        """
+        p = self.params
+        pk = self.peakunit
+        one = 1 << p.scale_frac
+        zw = len(self.scale_z)
+        r = {"start": Signal(name="sc_start"), "pass_done": Signal(name="sc_pass_done"),
+             "next_valid": Signal(name="sc_next_valid"), "next_z": Signal(zw, name="sc_next_z"),
+             "pass_z": Signal(zw, name="sc_pass_z")}
+        m.submodules.mul_z = mz = SeqMultiplier(zw, SCALE_STEP_WIDTH)
+        m.submodules.mul_w = mw = SeqMultiplier(SIZE_WIDTH, SCALE_STEP_WIDTH)
+        m.submodules.mul_h = mh = SeqMultiplier(SIZE_WIDTH, SCALE_STEP_WIDTH)
+        for mul, a in ((mz, self.scale_z), (mw, self.size_w), (mh, self.size_h)):
+            m.d.comb += [mul.start.eq(r["start"]), mul.a.eq(a), mul.b.eq(self.scale_step)]
+        r["dz"], r["dw"], r["dh"] = (mul.p >> SCALE_STEP_FRAC for mul in (mz, mw, mh))
+        z_dn = Signal(zw, name="z_dn")
+        z_up = Signal(zw + 1, name="z_up")
+        m.d.comb += [z_dn.eq(self.scale_z - r["dz"]), z_up.eq(self.scale_z + r["dz"])]
+        n, lim = self.scale_n, self.scale_limit
+        dmax = p.decim_max
+        ok_dn = Signal(name="scale_ok_dn")
+        ok_up = Signal(name="scale_ok_up")
+        m.d.comb += [
+            ok_dn.eq((self.scale_step != 0) & (n - 1 >= -lim) & (n - 1 <= lim)
+                     & ((k > 0) | (z_dn >= one >> 2))),
+            ok_up.eq((self.scale_step != 0) & (n + 1 >= -lim) & (n + 1 <= lim)
+                     & ((k < dmax) | (z_up <= one))),
+        ]
+        # the pass running (0 the current scale, 1 down, 2 up) and the winner
+        idx = Signal(2, name="sc_idx")
+        best = {"dx": Signal.like(pk.dx, name="best_dx"), "dy": Signal.like(pk.dy, name="best_dy"),
+                "sx": Signal.like(pk.sub_x, name="best_sx"),
+                "sy": Signal.like(pk.sub_y, name="best_sy"),
+                "peak": Signal.like(pk.peak, name="best_peak"),
+                "psr": Signal.like(pk.psr, name="best_psr"),
+                "z": Signal(zw, name="best_z"), "idx": Signal(2, name="best_idx")}
+        r["best"] = best
+        bar = Signal(p.psr_width + 1, name="sc_bar")
+        margin = self.scale_margin << (p.psr_frac - SCALE_MARGIN_FRAC)
+        win = Signal(name="sc_win")
+        m.d.comb += win.eq((idx == 0) | (pk.psr > bar))
+        with m.If(r["start"]):
+            m.d.sync += [idx.eq(0), r["pass_z"].eq(self.scale_z)]
+        with m.If(idx == 0):
+            m.d.comb += [r["next_valid"].eq(ok_dn | ok_up),
+                         r["next_z"].eq(Mux(ok_dn, z_dn, z_up))]
+        with m.Elif(idx == 1):
+            m.d.comb += [r["next_valid"].eq(ok_up), r["next_z"].eq(z_up)]
+        # the winner so far, with this pass if it wins
+        cur = {"dx": pk.dx, "dy": pk.dy, "sx": pk.sub_x, "sy": pk.sub_y, "z": r["pass_z"]}
+        now = {key: Mux(win, cur[key], best[key]) for key in cur}
+        f = p.subpix_frac
+        m.submodules.mul_x = mx = SeqMultiplier(COORD + f + 1, zw + 1, signed=True)
+        m.submodules.mul_y = my = SeqMultiplier(COORD + f + 1, zw + 1, signed=True)
+        r["mul_x"], r["mul_y"] = mx, my
+        with m.If(r["pass_done"]):
+            with m.If(win):
+                m.d.sync += [best["dx"].eq(pk.dx), best["dy"].eq(pk.dy), best["sx"].eq(pk.sub_x),
+                             best["sy"].eq(pk.sub_y), best["peak"].eq(pk.peak),
+                             best["psr"].eq(pk.psr), best["z"].eq(r["pass_z"]),
+                             best["idx"].eq(idx),
+                             bar.eq(Mux(idx == 0, pk.psr + margin, pk.psr))]
+            with m.If(r["next_valid"]):
+                m.d.sync += [idx.eq(Mux((idx == 0) & ok_dn, 1, 2)), r["pass_z"].eq(r["next_z"])]
+            with m.Else():
+                m.d.comb += [mx.start.eq(1), my.start.eq(1)]
+        m.d.comb += [mx.a.eq((now["dx"] << f) + now["sx"]), mx.b.eq(now["z"]),
+                     my.a.eq((now["dy"] << f) + now["sy"]), my.b.eq(now["z"])]
+        return r
+
+    def _scale_step_taken(self, m, sc):
+        """A frame that tracked its peak: the winner's step counts in
+        SCALE_STATE.n and scales SIZE (saturated)."""
+        top = (1 << SIZE_WIDTH) - 1
+        idx = sc["best"]["idx"]
+        with m.If(idx == 1):
+            m.d.sync += [self.scale_n.eq(self.scale_n - 1),
+                         self.size_w.eq(Mux(self.size_w < sc["dw"], 0, self.size_w - sc["dw"])),
+                         self.size_h.eq(Mux(self.size_h < sc["dh"], 0, self.size_h - sc["dh"]))]
+        with m.Elif(idx == 2):
+            w = self.size_w + sc["dw"]
+            h = self.size_h + sc["dh"]
+            m.d.sync += [self.scale_n.eq(self.scale_n + 1),
+                         self.size_w.eq(Mux(w > top, top, w)), self.size_h.eq(Mux(h > top, top, h))]
+
+    def _renormalise(self, m, z, k, pos_k):
+        """The scale back into (ONE/2, ONE] by the sampling step
+        (:func:`rtl.scale_model.renormalise`)."""
+        one = 1 << self.params.scale_frac
+        with m.If((z > one) & (k < self.params.decim_max)):
+            m.d.sync += [self.scale_z.eq(z >> 1), pos_k.eq(k + 1)]
+        with m.Elif((z < (one >> 1)) & (k > 0)):
+            m.d.sync += [self.scale_z.eq(z << 1), pos_k.eq(k - 1)]
+        with m.Else():
+            m.d.sync += self.scale_z.eq(z)
 
     def _velocity(self, m, name, v, moved):
         """The smoothed velocity after a frame that moved ``moved`` pixels,
@@ -412,7 +563,14 @@ class TrackerCore(wiring.Component):
             dmax = self.params.decim_max
             m.d.sync += [pos_x.eq(self.init_x), pos_y.eq(self.init_y), init_pending.eq(0),
                          self.vel_x.eq(0), self.vel_y.eq(0),
-                         pos_k.eq(Mux(self.init_k > dmax, dmax, self.init_k))]
+                         pos_k.eq(Mux(self.init_k > dmax, dmax, self.init_k)),
+                         self.scale_z.eq(1 << self.params.scale_frac), self.scale_n.eq(0),
+                         self.size_w.eq(self.box_w << SIZE_FRAC),
+                         self.size_h.eq(self.box_h << SIZE_FRAC)]
+        # with the scale search off SIZE is BOX_SIZE
+        with m.If(self.scale_step == 0):
+            m.d.sync += [self.size_w.eq(self.box_w << SIZE_FRAC),
+                         self.size_h.eq(self.box_h << SIZE_FRAC)]
         with m.If(self.cmd_start_at_init):
             m.d.sync += init_pending.eq(1)
         last_w = Signal.like(fw)

@@ -20,7 +20,7 @@ copy of the input. ``COMMAND.soft_reset`` resets the tracking state only
 (``docs/stream.md``, "Reset").
 """
 
-from amaranth import Cat, ClockDomain, Module, Signal
+from amaranth import Cat, ClockDomain, Module, Mux, Signal
 from amaranth.hdl import ResetInserter
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
@@ -28,8 +28,8 @@ from amaranth.lib.wiring import In, Out
 from .axil_regs import AxiLiteRegs, config_constants
 from .core import TrackerCore
 from .interfaces import BramPortSignature, connect_flat, flat_members
-from .spec.params import BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH, FixedParams
-from .spec.regmap import FRAMING_ERRORS, registers
+from .spec.params import BOX_SIZE_WIDTH, BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH, FixedParams
+from .spec.regmap import FRAMING_ERRORS, SIZE_FRAC, SIZE_WIDTH, registers
 from .stream.frontend import VideoFrontEnd
 
 __all__ = ["MosseTracker"]
@@ -143,11 +143,21 @@ class MosseTracker(wiring.Component):
             fe.grey_wb.eq(regs.grey_weights_b),
             fe.box_en.eq(regs.control_box_en & self._box_ok),
             fe.box_x.eq(core.pos_x), fe.box_y.eq(core.pos_y),
-            fe.box_w.eq(regs.box_size_w), fe.box_h.eq(regs.box_size_h),
+            fe.box_w.eq(self._box_side(m, "box_w", core.size_w)),
+            fe.box_h.eq(self._box_side(m, "box_h", core.size_h)),
             fe.box_thick.eq(regs.box_size_thickness),
             fe.box_colour.eq(Cat(regs.box_colour_b, regs.box_colour_g, regs.box_colour_r)),
             fe.clear_errors.eq(regs.flags_framing_clr),
         ]
+
+    @staticmethod
+    def _box_side(m, name, size):
+        """A side of the drawn box: SIZE (Q.SIZE_FRAC) rounded to whole
+        pixels, saturated to the overlay's width."""
+        v = Signal(SIZE_WIDTH - SIZE_FRAC + 1, name=f"{name}_round")
+        top = (1 << BOX_SIZE_WIDTH) - 1
+        m.d.comb += v.eq((size + (1 << (SIZE_FRAC - 1))) >> SIZE_FRAC)
+        return Mux(v > top, top, v)
 
     def _register_links(self, m):
         """Controls from the registers to the core; status, events and the
@@ -164,6 +174,11 @@ class MosseTracker(wiring.Component):
             core.psr_threshold.eq(regs.psr_threshold_value),
             core.coast_threshold.eq(regs.coast_threshold_value),
             core.coast_rate.eq(regs.coast_rate),
+            core.scale_step.eq(regs.scale_step), core.scale_limit.eq(regs.scale_limit),
+            core.scale_margin.eq(regs.scale_margin),
+            core.box_w.eq(regs.box_size_w), core.box_h.eq(regs.box_size_h),
+            regs.size_w.eq(core.size_w), regs.size_h.eq(core.size_h),
+            regs.scale_state_z.eq(core.scale_z), regs.scale_state_n.eq(core.scale_n),
             regs.status_coasting.eq(core.coasting),
             regs.velocity_x.eq(core.vel_x), regs.velocity_y.eq(core.vel_y),
             regs.status_busy.eq(core.busy), regs.status_patch_ready.eq(core.patch_ready),

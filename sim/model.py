@@ -44,14 +44,16 @@ from rtl.spec.params import FixedParams
 from rtl.peak_model import displacement, peak_model, psr_model, subpixel
 from rtl.position_model import (clamp_decim, coast_coordinate, fit_decim, new_coordinate,
                                 velocity_update)
-from rtl.spec.regmap import COAST_RATE_RESET, COAST_RATE_WIDTH, VELOCITY_WIDTH
+from rtl.spec.regmap import (COAST_RATE_RESET, COAST_RATE_WIDTH, SCALE_LIMIT_RESET,
+                              SCALE_LIMIT_WIDTH, SCALE_STEP_WIDTH, SIZE_FRAC, VELOCITY_WIDTH)
+from rtl import scale_model as sm
 from rtl.preproc_model import hann_table, log_lut, preprocess
 from rtl.stream.grey_model import check_weights
-from rtl.stream.decim_model import check_decim, window_cells
+from rtl.stream.decim_model import cell_grid, check_decim, decimated_size, window_cells
 from rtl.stream.window_model import clamp_position
 from rtl.update_model import divide_model, update_model
 from sim import kernel as ckernel
-from sw_ps.driver import psr_threshold_q
+from sw_ps.driver import psr_threshold_q, scale_margin_q
 from sw_ps.init import InitConfig, box_sampling_step, init_filter, quantise_ab
 from sw_ps.frames import box_at, box_centre, check_box, check_frame
 
@@ -84,13 +86,20 @@ class StepResult:
     updated: bool
     response: np.ndarray = field(repr=False, default=None)
     psr_frac: int = field(repr=False, default=FixedParams.psr_frac)
-    #: the sampling step's log2 (POSITION.decim) and the sub-pixel offsets
+    #: the sampling step's log2 for the next frame (POSITION.decim: the
+    #: scale search may have moved it) and the sub-pixel offsets
     k: int = 0
     sx: int = 0
     sy: int = 0
     #: STATUS.coasting and VELOCITY after the frame
     coasting: bool = False
     velocity: tuple = (0, 0)
+    #: SCALE_STATE (z, n) and SIZE (Q.4 pixels) after the frame, and the
+    #: scale that won (0 the current one, 1 down, 2 up)
+    z: int = 1 << FixedParams.scale_frac
+    n: int = 0
+    size: tuple = (0, 0)
+    scale_won: int = 0
 
     @property
     def psr_float(self):
@@ -160,7 +169,8 @@ class FixedTracker:
 
     def __init__(self, params=None, *, psr_threshold=0.0, init_config=None,
                  grey_weights=None, track=True, update=True, kernel=None,
-                 coast_threshold=0.0, coast_rate=COAST_RATE_RESET, adaptive=True):
+                 coast_threshold=0.0, coast_rate=COAST_RATE_RESET, adaptive=True,
+                 scale_step=0, scale_limit=SCALE_LIMIT_RESET, scale_margin=0.0):
         if not (kernel is None or isinstance(kernel, bool)):
             raise TypeError(f"kernel must be None, True or False, got {kernel!r}")
         if kernel and not ckernel.available():
@@ -182,6 +192,16 @@ class FixedTracker:
             raise ValueError(f"coast_rate={coast_rate!r} must be an int in "
                              f"0..{(1 << COAST_RATE_WIDTH) - 1} (1/{1 << COAST_RATE_WIDTH})")
         self.coast_rate = coast_rate
+        for name, v, bits in (("scale_step", scale_step, SCALE_STEP_WIDTH),
+                              ("scale_limit", scale_limit, SCALE_LIMIT_WIDTH)):
+            if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v < 1 << bits:
+                raise ValueError(f"{name}={v!r} must be an int in 0..{(1 << bits) - 1}")
+        self.scale_step, self.scale_limit = scale_step, scale_limit
+        self.scale_margin_field = scale_margin_q(scale_margin)       # SCALE.margin
+        self.scale_margin_q = self.scale_margin_field << (p.psr_frac - sm.SCALE_MARGIN_FRAC)
+        self.z, self.n = sm.one(p), 0
+        self.box_size = (64, 64)    # BOX_SIZE, whole pixels
+        self.size_q = (64 << SIZE_FRAC, 64 << SIZE_FRAC)    # SIZE
         self.adaptive = bool(adaptive)
         self.velocity = (0, 0)      # VELOCITY, Q.subpix_frac pixels a frame
         self.init_config = init_config or InitConfig()
@@ -262,6 +282,8 @@ class FixedTracker:
             decim = box_sampling_step(box, self.params) if self.adaptive else 0
         self.decim = fit_decim(check_decim(decim, self.params.decim_max), fw, fh)
         self.size = (float(box[2]), float(box[3]))
+        self.box_size = (int(round(box[2])), int(round(box[3])))
+        self._scale_reset()
         patch = self.patch(frame, cx, cy)
         a, b = init_filter(patch, self.params, self.init_config)
         ar, ai, bq, sat = quantise_ab(a, b, self.params)
@@ -279,9 +301,23 @@ class FixedTracker:
         self.pos = (int(x), int(y))
         self.decim = clamp_decim(decim, self.params.decim_max)
         self.velocity = (0, 0)
+        self._scale_reset()
         if self.frame_size is not None:
             self._into_frame(*self.frame_size)
         return self.pos
+
+    def scale_registers(self):
+        """The :func:`sw_ps.driver.start_tracking` arguments of this model's
+        occlusion hold and scale search (raw register fields)."""
+        return dict(coast_threshold=self.coast_threshold_q, coast_rate=self.coast_rate,
+                    scale_step=self.scale_step, scale_limit=self.scale_limit,
+                    scale_margin=self.scale_margin_field)
+
+    def _scale_reset(self):
+        """start_at_init: one cell per sample, no step taken, SIZE from
+        BOX_SIZE."""
+        self.z, self.n = sm.one(self.params), 0
+        self.size_q = tuple(v << SIZE_FRAC for v in self.box_size)
 
     def _into_frame(self, fw, fh):
         """Clamp the position into a ``fw x fh`` frame, and the step to one
@@ -302,26 +338,61 @@ class FixedTracker:
 
     # -- one frame -------------------------------------------------------------
 
-    def _window(self, frame, cx, cy):
-        p = self.params
-        return window_cells(frame, cx, cy, self.decim, p.win_w, p.win_h, self.grey_weights,
-                            p.grey_bits)
+    def _window(self, frame, cx, cy, z=None, cap=None):
+        """The window centred on the cell of ``(cx, cy)`` at scale ``z``
+        (None: one cell a sample), read from the big window captured around
+        ``cap`` (:mod:`rtl.scale_model`)."""
+        p, k = self.params, self.decim
+        if z is None or z == sm.one(p):
+            return window_cells(frame, cx, cy, k, p.win_w, p.win_h, self.grey_weights,
+                                p.grey_bits)
+        fcw, fch = decimated_size(frame.shape[1], frame.shape[0], k)
+        cap = cap or (cx, cy)
+        bounds = sm.big_bounds(cap[0] >> k, cap[1] >> k, fcw, fch, p)
+        win = sm.scaled_window(
+            lambda ys, xs: cell_grid(frame, ys, xs, k, self.grey_weights, p.grey_bits),
+            cx >> k, cy >> k, z, p.win_w, p.win_h, bounds, p)
+        return win.astype(np.uint8 if p.grey_bits == 8 else np.uint16)
 
-    def _spectrum(self, frame, cx, cy):
-        x, st = preprocess(self._window(frame, cx, cy), self.params, self._lut, self._hann)
+    def _spectrum(self, frame, cx, cy, z=None, cap=None):
+        x, st = preprocess(self._window(frame, cx, cy, z, cap), self.params, self._lut, self._hann)
         self.flags.pre_overflow |= st["overflow"]
         fr, fi, over = self._fft2d(x, np.zeros_like(x))
         self.flags.fft_overflow |= over
         return fr, fi
 
-    def response(self, frame, cx, cy):
-        """Correlation response (int64, real part of the IFFT) at a position."""
-        fr, fi = self._spectrum(frame, cx, cy)
+    def response(self, frame, cx, cy, z=None):
+        """Correlation response (int64, real part of the IFFT) at a position
+        (and a scale ``z``, None for one cell a sample)."""
+        fr, fi = self._spectrum(frame, cx, cy, z)
         pr, pi, over = self._cmul(fr, fi)
         self.flags.cmul_overflow |= over
         rr, _, over = self._fft2d(pr, pi, inverse=True)
         self.flags.fft_overflow |= over
         return rr
+
+    def _track_at(self, frame, cx, cy, z):
+        """One tracking pass at scale ``z``: ``(r, peak, psr, dx, dy, sx, sy)``."""
+        p = self.params
+        r = self.response(frame, cx, cy, z)
+        py, px, peak = peak_model(r)
+        psr, _ = psr_model(r, py, px, p)
+        dx, dy = displacement(px, py, p)
+        sx, sy = subpixel(r, py, px, p)
+        return r, peak, psr, dx, dy, sx, sy
+
+    def _scale_passes(self, frame, cx, cy):
+        """The tracking passes of a frame: at ``z``, then (with SCALE.step)
+        at ``z_dn`` and ``z_up`` where allowed; ``(winner, its pass, its
+        z, direction)`` (:mod:`rtl.scale_model`)."""
+        p, k = self.params, self.decim
+        passes, zs = [self._track_at(frame, cx, cy, self.z), None, None], [self.z, None, None]
+        if self.scale_step:
+            for i, (d, zc) in enumerate(zip((-1, 1), sm.candidates(self.z, self.scale_step)), 1):
+                if sm.allowed(d, zc, self.n, k, self.scale_limit, p):
+                    passes[i], zs[i] = self._track_at(frame, cx, cy, zc), zc
+        won = sm.choose([q[2] if q else None for q in passes], self.scale_margin_q)
+        return won, passes[won], zs[won], (0, -1, 1)[won]
 
     def step(self, frame):
         """Process one frame; returns a :class:`StepResult`."""
@@ -333,11 +404,7 @@ class FixedTracker:
         # the PL clamps to the last complete frame's size (this one's is not known yet)
         kw, kh = self.frame_size or (fw, fh)
         cx, cy = self.pos
-        r = self.response(frame, cx, cy)
-        py, px, peak = peak_model(r)
-        psr, _ = psr_model(r, py, px, p)
-        dx, dy = displacement(px, py, p)
-        sx, sy = subpixel(r, py, px, p)
+        won, (r, peak, psr, dx, dy, sx, sy), zw, dirn = self._scale_passes(frame, cx, cy)
         k, f = self.decim, p.subpix_frac
         coasting = self.coast_threshold_q != 0 and psr < self.coast_threshold_q
         x0, y0 = cx, cy
@@ -346,24 +413,39 @@ class FixedTracker:
             cx, cy = clamp_position(coast_coordinate(cx, vx, f), coast_coordinate(cy, vy, f),
                                     kw, kh)
         elif self.track:
-            cx, cy = clamp_position(new_coordinate(cx, k, dx, sx, f),
-                                    new_coordinate(cy, k, dy, sy, f), kw, kh)
+            cx, cy = clamp_position(sm.scaled_coordinate(cx, k, dx, sx, zw, p),
+                                    sm.scaled_coordinate(cy, k, dy, sy, zw, p), kw, kh)
             self.velocity = tuple(
                 velocity_update(v, c1 - c0, self.coast_rate, f, COAST_RATE_WIDTH, VELOCITY_WIDTH)
                 for v, c0, c1 in zip(self.velocity, (x0, y0), (cx, cy)))
+        if coasting or not self.track:
+            zw, dirn = self.z, 0      # the scale moves with the tracked peak only
         updated = False
         if self.do_update and psr >= self.psr_threshold_q and not coasting:
-            fr, fi = self._spectrum(frame, cx, cy)
+            fr, fi = self._spectrum(frame, cx, cy, zw, (x0, y0))
             self._update(fr, fi)
             self._divide()
             updated = True
+        self.n += dirn
+        self.size_q = sm.size_after(self.size_q, dirn, self.scale_step)
+        self.z, self.decim = sm.renormalise(zw, k, p)
         self.pos = (cx, cy)
         self._frame_complete(fw, fh)
-        self.last = StepResult(cx, cy, dx, dy, peak, psr, updated, r, psr_frac=p.psr_frac, k=k,
-                               sx=sx, sy=sy, coasting=coasting, velocity=self.velocity)
+        self.last = StepResult(cx, cy, dx, dy, peak, psr, updated, r, psr_frac=p.psr_frac,
+                               k=self.decim,
+                               sx=sx, sy=sy, coasting=coasting, velocity=self.velocity,
+                               z=self.z, n=self.n, size=self.size_q, scale_won=won)
         return self.last
 
     def update(self, frame):
-        """OpenCV-style: ``(ok, (x, y, w, h))`` with the initial box size."""
+        """OpenCV-style: ``(ok, (x, y, w, h))``; the box has the initial
+        size, scaled by the scale search when it is on (SIZE)."""
         res = self.step(frame)
-        return True, box_at(res.cx, res.cy, self.size)
+        return True, box_at(res.cx, res.cy, self.box_now())
+
+    def box_now(self):
+        """The box size the tracker reports: SIZE with the scale search on,
+        else the initial box's."""
+        if not self.scale_step:
+            return self.size
+        return tuple(v / (1 << SIZE_FRAC) for v in self.size_q)

@@ -30,7 +30,8 @@ Examples
 
 from rtl.spec import layout
 from rtl.spec.params import FixedParams, ilog2
-from rtl.spec.regmap import COAST_RATE_RESET
+from rtl.spec.regmap import (COAST_RATE_RESET, SCALE_LIMIT_RESET, SCALE_MARGIN_FRAC,
+                             SCALE_MARGIN_WIDTH)
 from . import regs
 from .init import InitConfig, init_filter, quantise_ab, sampling_step
 from .model_io import ModelRunner
@@ -177,6 +178,14 @@ def psr_threshold_q(value, params=None):
     return min(int(round(value * params.psr_scale)), (1 << params.psr_width) - 1)
 
 
+def scale_margin_q(value):
+    """The SCALE.margin field for a PSR margin ``value`` (Q8.8, saturated)."""
+    if not isinstance(value, (int, float)) or value < 0:
+        raise ValueError(f"scale margin {value!r} must be a number >= 0")
+    top = (1 << SCALE_MARGIN_WIDTH) - 1
+    return min(int(round(value * (1 << SCALE_MARGIN_FRAC))), top)
+
+
 # -- the tasks ------------------------------------------------------------------------
 
 
@@ -269,13 +278,21 @@ def initialise(x, y, box_w, box_h, params=None, config=None, thickness=2, decim=
 
 
 def start_tracking(psr_threshold=0, track=True, update=True, box=True, coast_threshold=0,
-                   coast_rate=COAST_RATE_RESET):
+                   coast_rate=COAST_RATE_RESET, scale_step=0, scale_limit=SCALE_LIMIT_RESET,
+                   scale_margin=0):
     """PSR gate and occlusion hold (raw register words, see
     :func:`psr_threshold_q`; a coast threshold of 0 never coasts), the
-    velocity's smoothing (``COAST.rate``, 1/16) and the control flags."""
+    velocity's smoothing (``COAST.rate``, 1/16), the scale search
+    (``SCALE``: step in 1/1024, 0 off; limit in steps; margin the raw Q8.8
+    word of :func:`scale_margin_q`) and the control flags."""
+    for name, v, bits in (("scale_step", scale_step, 8), ("scale_limit", scale_limit, 7),
+                          ("scale_margin", scale_margin, 16)):
+        if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v < 1 << bits:
+            raise ValueError(f"{name}={v!r} must be an int in 0..{(1 << bits) - 1}")
     yield RegWrite("PSR_THRESHOLD", dict(value=psr_threshold))
     yield RegWrite("COAST_THRESHOLD", dict(value=coast_threshold))
     yield RegWrite("COAST", dict(rate=coast_rate))
+    yield RegWrite("SCALE", dict(step=scale_step, limit=scale_limit, margin=scale_margin))
     yield from modify_reg("CONTROL", operate=1, track=int(track), update=int(update),
                           box_en=int(box))
 
@@ -290,10 +307,13 @@ def read_result(frames=3):
     flags = yield RegRead("FLAGS")
     status = yield RegRead("STATUS")
     vel = yield RegRead("VELOCITY")
+    size = yield RegRead("SIZE")
+    scale = yield RegRead("SCALE_STATE")
     yield RegWrite("IRQ_STATUS", dict(frame_done=1))
     return FrameResult(cx=pos["x"], cy=pos["y"], decim=pos["decim"], peak=peak["value"],
                        psr=psr["value"], coasting=bool(status["coasting"]),
-                       velocity=(vel["x"], vel["y"]),
+                       velocity=(vel["x"], vel["y"]), size=(size["w"], size["h"]),
+                       z=scale["z"], n=scale["n"],
                        cycles=cycles["count"], updated=bool(status["updated"]), flags=flags)
 
 

@@ -22,12 +22,14 @@ import numpy as np
 from rtl.spec.params import FixedParams
 from rtl.stream.grey_model import check_weights, grey_exact, grey_model, grey_units
 from rtl.position_model import fit_decim
+from rtl.scale_model import big_bounds
 from rtl.stream.decim_model import cell_pixel_index, check_decim
 from rtl.stream.window_model import clamp_position, extract_window
 from sw_ps.frames import box_at, box_centre, check_box, check_frame
 from .float_ref import (fft_scaled, filter_from_ab, gauss_spectrum, preprocess_float,
                         psr_float, response_float)
-from rtl.spec.regmap import COAST_RATE_RESET, COAST_RATE_WIDTH
+from rtl.spec.regmap import (COAST_RATE_RESET, COAST_RATE_WIDTH, SCALE_LIMIT_RESET,
+                              SCALE_STEP_FRAC)
 from .init import InitConfig, box_sampling_step, init_from_grey
 
 __all__ = ["FloatTracker", "FloatStep", "GREY_MODES"]
@@ -38,7 +40,8 @@ GREY_MODES = ("fixed", "exact")
 
 
 class FloatStep:
-    __slots__ = ("cx", "cy", "dx", "dy", "k", "coasting", "peak", "psr", "updated", "response")
+    __slots__ = ("cx", "cy", "dx", "dy", "k", "coasting", "peak", "psr", "updated", "response",
+                 "z", "n", "size", "scale_won")
 
     def __init__(self, **kw):
         for k, v in kw.items():
@@ -62,13 +65,18 @@ class FloatTracker:
         ``(wr*R + wg*G + wb*B) / 256`` unrounded.
     grey_weights : tuple or None
         The weights; default ``params.grey_weights``.
+    scale_step, scale_limit, scale_margin
+        The scale search as ``SCALE`` sets it in the PL (``step`` in
+        ``1/2**SCALE_STEP_FRAC``; 0 off), with the scale, its candidates and
+        the box size in float64 (:mod:`rtl.scale_model` has the rules).
     """
 
     name = "mosse4k-float"
 
     def __init__(self, params=None, *, psr_threshold=0.0, init_config=None, track=True,
                  update=True, grey="fixed", grey_weights=None, coast_threshold=0.0,
-                 coast_rate=COAST_RATE_RESET, adaptive=True):
+                 coast_rate=COAST_RATE_RESET, adaptive=True, scale_step=0,
+                 scale_limit=SCALE_LIMIT_RESET, scale_margin=0.0):
         self.params = params or FixedParams()
         if not isinstance(self.params, FixedParams):
             raise TypeError(f"params must be FixedParams, got {type(self.params).__name__}")
@@ -84,6 +92,13 @@ class FloatTracker:
         self.coast_threshold = float(coast_threshold)
         self.coast_rate = coast_rate / (1 << COAST_RATE_WIDTH)
         self.adaptive = bool(adaptive)
+        if not isinstance(scale_step, int) or isinstance(scale_step, bool) or scale_step < 0:
+            raise ValueError(f"scale_step={scale_step!r} must be an int >= 0")
+        self.scale_step = scale_step
+        self.scale_factor = scale_step / (1 << SCALE_STEP_FRAC)
+        self.scale_limit = int(scale_limit)
+        self.scale_margin = float(scale_margin)
+        self.z, self.n = 1.0, 0
         self.velocity = (0.0, 0.0)
         self.init_config = init_config or InitConfig()
         self.track = bool(track)
@@ -113,14 +128,43 @@ class FloatTracker:
         g = self._grey(frame[fy][:, fx])
         return g.reshape(h, s, w, s).mean(axis=(1, 3))
 
-    def _new_coordinate(self, c, d, r_prev, r_peak, r_next):
-        """The fixed model's position rule (``rtl/position_model.py``) with
-        the parabola's vertex in float64."""
+    def _scaled_window(self, frame, cx, cy, z, cap):
+        """The window at scale ``z`` (cells a sample): the bilinear mean of
+        exact cell means at ``u_i = c + (i - n/2) z``, both cells clamped
+        into the frame's cells within the big window captured around
+        ``cap`` (the rule of :mod:`rtl.scale_model`, in float64)."""
+        p, k = self.params, self.decim
+        s = 1 << k
+        fcw, fch = frame.shape[1] >> k, frame.shape[0] >> k
+        lx, hx, ly, hy = big_bounds(cap[0] >> k, cap[1] >> k, fcw, fch, p)
+
+        def axis(c, n, lo, hi):
+            u = (int(c) >> k) + (np.arange(n) - n // 2) * z
+            x0 = np.floor(u)
+            return (np.clip(x0, lo, hi).astype(int), np.clip(x0 + 1, lo, hi).astype(int),
+                    u - x0)
+        xa, xb, fx = axis(cx, p.win_w, lx, hx)
+        ya, yb, fy = axis(cy, p.win_h, ly, hy)
+        xs = np.unique(np.concatenate([xa, xb]))
+        ys = np.unique(np.concatenate([ya, yb]))
+        fyy = (ys[:, None] * s + np.arange(s)).ravel()
+        fxx = (xs[:, None] * s + np.arange(s)).ravel()
+        g = self._grey(frame[fyy][:, fxx]).reshape(len(ys), s, len(xs), s).mean(axis=(1, 3))
+        ia, ib = np.searchsorted(xs, xa), np.searchsorted(xs, xb)
+        ja, jb = np.searchsorted(ys, ya)[:, None], np.searchsorted(ys, yb)[:, None]
+        top = g[ja, ia] * (1 - fx) + g[ja, ib] * fx
+        bot = g[jb, ia] * (1 - fx) + g[jb, ib] * fx
+        return top * (1 - fy[:, None]) + bot * fy[:, None]
+
+    def _new_coordinate(self, c, d, r_prev, r_peak, r_next, z=1.0):
+        """The fixed model's position rule (``rtl/position_model.py``,
+        :func:`rtl.scale_model.scaled_coordinate`) with the parabola's vertex
+        in float64 and the displacement in samples of ``z`` cells."""
         k = self.decim
         den = 2.0 * (2.0 * r_peak - r_prev - r_next)
         sub = (r_next - r_prev) / den if den > 0 else 0.0
         mid = ((1 << k) - 1) / 2
-        return ((int(c) >> k) << k) + int(np.floor((d + sub) * (1 << k) + mid + 0.5))
+        return ((int(c) >> k) << k) + int(np.floor((d + sub) * z * (1 << k) + mid + 0.5))
 
     def init(self, frame, box, decim=None):
         check_frame(frame)
@@ -130,6 +174,8 @@ class FloatTracker:
         cx, cy = clamp_position(*box_centre(box), fw, fh)
         self.pos = (cx, cy)
         self.size = (float(box[2]), float(box[3]))
+        self.box_size = self.size
+        self.z, self.n = 1.0, 0
         self.velocity = (0.0, 0.0)
         if decim is None:
             decim = box_sampling_step(box, p) if self.adaptive else 0
@@ -141,9 +187,36 @@ class FloatTracker:
         self.hc = filter_from_ab(self.a, self.b, p)
         return self
 
-    def _spectrum(self, frame, cx, cy):
+    def _spectrum(self, frame, cx, cy, z=1.0, cap=None):
         p = self.params
-        return fft_scaled(preprocess_float(self._grey_window(frame, cx, cy, p.win_w, p.win_h), p), p)
+        if z == 1.0:
+            g = self._grey_window(frame, cx, cy, p.win_w, p.win_h)
+        else:
+            g = self._scaled_window(frame, cx, cy, z, cap or (cx, cy))
+        return fft_scaled(preprocess_float(g, p), p)
+
+    def _pass(self, frame, cx, cy, z):
+        p = self.params
+        r = response_float(self._spectrum(frame, cx, cy, z), self.hc, p)
+        return (r, *psr_float(r, p))
+
+    def _scale_passes(self, frame, cx, cy):
+        """The passes at ``z`` and (with a scale step) at ``z (1 -/+ step)``
+        where allowed; ``(winner, its pass, its z, direction)``."""
+        p, k, o = self.params, self.decim, self.z
+        passes, zs = [self._pass(frame, cx, cy, o), None, None], [o, None, None]
+        if self.scale_step:
+            for i, d in ((1, -1), (2, 1)):
+                zc = o * (1 + d * self.scale_factor)
+                ok = abs(self.n + d) <= self.scale_limit and (
+                    (k < p.decim_max or zc <= 1.0) if d > 0 else (k > 0 or zc >= 0.25))
+                if ok:
+                    passes[i], zs[i] = self._pass(frame, cx, cy, zc), zc
+        won, bar = 0, passes[0][4] + self.scale_margin
+        for i in (1, 2):
+            if passes[i] is not None and passes[i][4] > bar:
+                won, bar = i, passes[i][4]
+        return won, passes[won], zs[won], (0, -1, 1)[won]
 
     def step(self, frame):
         if self.pos is None:
@@ -152,8 +225,7 @@ class FloatTracker:
         p = self.params
         fh, fw = frame.shape[:2]
         cx, cy = self.pos
-        r = response_float(self._spectrum(frame, cx, cy), self.hc, p)
-        py, px, peak, psr = psr_float(r, p)
+        won, (r, py, px, peak, psr), zw, dirn = self._scale_passes(frame, cx, cy)
         dx = px if px < p.win_w // 2 else px - p.win_w
         dy = py if py < p.win_h // 2 else py - p.win_h
         h, w = r.shape
@@ -165,22 +237,35 @@ class FloatTracker:
                                     fw, fh)
         elif self.track:
             cx, cy = clamp_position(
-                self._new_coordinate(cx, dx, r[py, (px - 1) % w], r[py, px], r[py, (px + 1) % w]),
-                self._new_coordinate(cy, dy, r[(py - 1) % h, px], r[py, px], r[(py + 1) % h, px]),
+                self._new_coordinate(cx, dx, r[py, (px - 1) % w], r[py, px], r[py, (px + 1) % w],
+                                     zw),
+                self._new_coordinate(cy, dy, r[(py - 1) % h, px], r[py, px], r[(py + 1) % h, px],
+                                     zw),
                 fw, fh)
             self.velocity = tuple(v + self.coast_rate * (c1 - c0 - v)
                                   for v, c0, c1 in zip(self.velocity, (x0, y0), (cx, cy)))
+        if coasting or not self.track:
+            zw, dirn = self.z, 0
         updated = False
         if self.do_update and not coasting and (self.psr_threshold == 0
                                                 or psr >= self.psr_threshold):
-            f = self._spectrum(frame, cx, cy)
+            f = self._spectrum(frame, cx, cy, zw, (x0, y0))
             self.a = (1 - self.eta) * self.a + self.eta * self._g * np.conj(f)
             self.b = (1 - self.eta) * self.b + self.eta * np.real(f * np.conj(f))
             self.hc = filter_from_ab(self.a, self.b, p)
             updated = True
+        k = self.decim
+        self.n += dirn
+        self.size = tuple(v * (1 + dirn * self.scale_factor) for v in self.size)
+        if zw > 1.0 and k < p.decim_max:
+            zw, self.decim = zw / 2, k + 1
+        elif zw < 0.5 and k > 0:
+            zw, self.decim = zw * 2, k - 1
+        self.z = zw
         self.pos = (cx, cy)
-        self.last = FloatStep(cx=cx, cy=cy, dx=dx, dy=dy, k=self.decim, peak=peak, psr=psr,
-                              updated=updated, response=r, coasting=coasting)
+        self.last = FloatStep(cx=cx, cy=cy, dx=dx, dy=dy, k=k, peak=peak, psr=psr,
+                              updated=updated, response=r, coasting=coasting, z=self.z,
+                              n=self.n, size=self.size, scale_won=won)
         return self.last
 
     def update(self, frame):

@@ -142,6 +142,10 @@ class FrameResult:
     #: STATUS.coasting and VELOCITY (Q.subpix_frac pixels a frame)
     coasting: bool = False
     velocity: tuple = (0, 0)
+    #: SIZE (Q12.4 pixels) and SCALE_STATE (z in Q.scale_frac cells, n)
+    size: tuple = (0, 0)
+    z: int = 0
+    n: int = 0
 
     def psr_value(self, params):
         """The PSR as a float, from ``params.psr_frac``."""

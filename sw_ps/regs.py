@@ -46,6 +46,9 @@ BOX_SIZE = 0x058
 COAST_THRESHOLD = 0x05C
 COAST = 0x060
 VELOCITY = 0x064
+SCALE = 0x068
+SIZE = 0x06C
+SCALE_STATE = 0x070
 
 # -- ID (ro) ---------------------------------------------------------------------
 ID_ID_SHIFT = 0
@@ -250,6 +253,22 @@ VELOCITY_X_MASK = 0xFFFF << 0             # signed Q11.4 pixels a frame
 VELOCITY_Y_SHIFT = 16
 VELOCITY_Y_MASK = 0xFFFF << 16
 
+# -- scale search ---------------------------------------------------------------------
+SCALE_STEP_SHIFT = 0
+SCALE_STEP_MASK = 0xFF << 0               # 1/1024; 0 turns the search off
+SCALE_LIMIT_SHIFT = 8
+SCALE_LIMIT_MASK = 0x7F << 8              # net scale steps
+SCALE_MARGIN_SHIFT = 16
+SCALE_MARGIN_MASK = 0xFFFF << 16          # PSR, Q8.8
+SIZE_W_SHIFT = 0
+SIZE_W_MASK = 0xFFFF << 0                 # Q12.4 pixels
+SIZE_H_SHIFT = 16
+SIZE_H_MASK = 0xFFFF << 16
+SCALE_STATE_Z_SHIFT = 0
+SCALE_STATE_Z_MASK = 0xFFFF << 0          # Q.scale_frac cells a sample
+SCALE_STATE_N_SHIFT = 16
+SCALE_STATE_N_MASK = 0xFF << 16           # signed
+
 #: Access kind of every register.
 ACCESS = {
     "ID": "ro", "CONFIG": "ro", "CONTROL": "rw", "COMMAND": "wo", "STATUS": "ro",
@@ -258,6 +277,7 @@ ACCESS = {
     "FLAGS": "w1c", "FRAME_SIZE": "ro", "ERR_TLAST": "ro", "ERR_SOF": "ro",
     "GREY_WEIGHTS": "rw", "BOX_COLOUR": "rw", "BOX_SIZE": "rw",
     "COAST_THRESHOLD": "rw", "COAST": "rw", "VELOCITY": "ro",
+    "SCALE": "rw", "SIZE": "ro", "SCALE_STATE": "ro",
 }
 
 #: Field names of every register, lowest bit first.
@@ -289,11 +309,15 @@ FIELDS = {
     "COAST_THRESHOLD": ("value",),
     "COAST": ("rate",),
     "VELOCITY": ("x", "y"),
+    "SCALE": ("step", "limit", "margin"),
+    "SIZE": ("w", "h"),
+    "SCALE_STATE": ("z", "n"),
 }
 
 
 #: Fields holding two's-complement values: :func:`unpack` sign-extends them.
-SIGNED = frozenset({("PEAK", "value"), ("VELOCITY", "x"), ("VELOCITY", "y")})
+SIGNED = frozenset({("PEAK", "value"), ("VELOCITY", "x"), ("VELOCITY", "y"),
+                    ("SCALE_STATE", "n")})
 
 
 def offset(name):

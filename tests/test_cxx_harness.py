@@ -39,10 +39,56 @@ def test_system_720p(lib):
     _clean(r, 4)
 
 
+def test_system_720p_scale_paced(lib):
+    """The scale search on (three passes a frame): at 720p the core's
+    cycles exceed the frame period, so the frames are paced."""
+    r = run_system_cxx(sequence="reef_haze", frames=4, width=1280, height=720,
+                       check_coefs=True, check=False, library=lib, scale_step=20,
+                       scale_margin=1.0, coast_threshold=8.0, paced=True)
+    _clean(r, 4)
+
+
+def _zoom_frames(n, grow, w=1280, h=720, side=120, seed=7):
+    """A textured target on a flat background, scaled by ``grow`` a frame."""
+    import cv2
+    rng = np.random.default_rng(seed)
+    tex = cv2.GaussianBlur(rng.integers(0, 256, (side, side, 3), dtype=np.uint8), (7, 7), 0)
+    frames = []
+    for k in range(n):
+        s = int(round(side * grow ** k))
+        img = np.full((h, w, 3), 80, np.uint8)
+        y0, x0 = h // 2 - s // 2, w // 2 - s // 2 + 3 * k
+        img[y0:y0 + s, x0:x0 + s] = cv2.resize(tex, (s, s), interpolation=cv2.INTER_LINEAR)
+        frames.append(img)
+    return frames, (w // 2 - side / 2, h // 2 - side / 2, side, side)
+
+
+def test_tracker_scaling_target_rtl_equals_model(lib):
+    """A growing target through CxxTracker and FixedTracker with the same
+    registers: position, SIZE, SCALE_STATE and POSITION.decim equal frame by
+    frame, and the scale does move (up, across a cell size)."""
+    from sim.cosim.checks import step_matches
+    from sim.model import FixedTracker
+    frames, box = _zoom_frames(9, 1.04)
+    model = FixedTracker(scale_step=20, scale_margin=0.5).init(frames[0], box)
+    ks = {model.decim}
+    with CxxTracker(scale_step=20, scale_margin=0.5, library=lib) as rtl:
+        rtl.init(frames[0], box)
+        for k, f in enumerate(frames[1:], 1):
+            _, got = rtl.update(f)
+            _, want = model.update(f)
+            assert step_matches(rtl.last, model.last), (k, rtl.last, model.last)
+            assert got == want, k
+            ks.add(model.last.k)
+    assert model.n > 0 and len(ks) > 1, (model.n, ks)
+
+
 @pytest.mark.long
 def test_system_4k(lib):
+    """4K with the tracker as make eval runs it: scale search and coasting on."""
     r = run_system_cxx(sequence="reef_haze", frames=4, width=3840, height=2160,
-                       check_coefs=True, check=False, library=lib)
+                       check_coefs=True, check=False, library=lib, scale_step=20,
+                       scale_margin=1.0, coast_threshold=8.0)
     _clean(r, 4)
     print(f"C++ harness at 4K: {r['cycles_per_s']:,.0f} clocks/s clocking the model, "
           f"{r['wall_cycles_per_s']:,.0f} clocks/s wall, {r['wall_s']:.1f} s")

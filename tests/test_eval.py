@@ -26,7 +26,7 @@ OTB_DIR = REPO.parent / "shared" / "data" / "otb"
 CAR4 = OTB_DIR / "Car4"
 NANO_DIR = REPO.parent / "shared" / "models" / "nanotrack"
 FRAMES = 30
-TRACKERS = ["mosse4k-hw", "mosse4k-float", "opencv-mosse", "nanotrack"]
+TRACKERS = ["mosse4k-hw", "mosse4k-hw-noscale", "mosse4k-float", "opencv-mosse", "nanotrack"]
 SYNTHETIC = ["easy_haze", "kelp_occlusion"]
 CHOSEN = f"{ev.DEFAULT_PSR_THRESHOLD:g}"
 
@@ -217,10 +217,11 @@ class FakeRtl:
     fail_init = False
     fail_update_at = None
 
-    def __init__(self, params=None, *, psr_threshold=0.0, coast_threshold=0.0,
-                 simulator="verilator"):
+    def __init__(self, params=None, *, psr_threshold=0.0, coast_threshold=0.0, scale_step=0,
+                 scale_margin=0.0, simulator="verilator"):
         from sim.model import FixedTracker
-        self.model = FixedTracker(psr_threshold=psr_threshold, coast_threshold=coast_threshold)
+        self.model = FixedTracker(psr_threshold=psr_threshold, coast_threshold=coast_threshold,
+                                  scale_step=scale_step, scale_margin=scale_margin)
         self.k = 0
         self.last = None
         self.closes = 0
@@ -362,10 +363,14 @@ def test_metric_sanity(run):
         assert hw[s]["center_error_px"][0] == pytest.approx(0.0, abs=1e-9)
         gt = np.array(r["sequences"][s]["ground_truth"])
         assert hw[s]["boxes"][0] == pytest.approx(list(gt[0]))
-    # MOSSE boxes keep the initial size, OpenCV's included (re-centred)
-    for t in ("mosse4k-hw", "mosse4k-float", "opencv-mosse"):
+    # boxes without the scale search keep the initial size, OpenCV's MOSSE
+    # included (re-centred); with it they carry the estimated size (SIZE)
+    for t in ("mosse4k-hw-noscale", "opencv-mosse"):
         b = np.array(r["trackers"][t]["sequences"]["Car4"]["boxes"])
         assert np.allclose(b[:, 2:], b[0, 2:]), t
+    for t in ("mosse4k-hw", "mosse4k-float"):
+        b = np.array(r["trackers"][t]["sequences"]["Car4"]["boxes"])
+        assert not np.allclose(b[:, 2:], b[0, 2:]), t
     assert r["trackers"]["opencv-mosse"]["sequences"]["Car4"]["precision_20"] >= 0.9
 
 

@@ -191,6 +191,12 @@ class FixedParams:
     subpix_frac : int
         Fractional bits of the sub-pixel peak offset (a 3-point parabola per
         axis, in window pixels, :func:`rtl.peak_model.subpixel_model`).
+    scale_frac : int
+        Fractional bits of the scale ``z`` (window sample step in cells,
+        :mod:`rtl.scale_model`).
+    bilin_frac : int
+        Fractional bits of the bilinear weights of a window read at a scale
+        (at most ``scale_frac``).
     """
 
     win_w: int = 64
@@ -220,6 +226,8 @@ class FixedParams:
     psr_width: int = 32
     decim_max: int = 4
     subpix_frac: int = 4
+    scale_frac: int = 12
+    bilin_frac: int = 5
 
     def __post_init__(self):
         for name in ("win_w", "win_h"):
@@ -234,11 +242,15 @@ class FixedParams:
                     coef_frac=(16, 63), h_width=(32, 64), h_frac=(8, 62),
                     gauss_frac=(8, 40), eta_shift=(1, 8), psr_frac=(0, 24),
                     psr_width=(8, 48), psr_exclude=(1, 63),
-                    decim_max=(0, 6), subpix_frac=(1, 8))
+                    decim_max=(0, 6), subpix_frac=(1, 8), scale_frac=(8, 14),
+                    bilin_frac=(1, 8))
         for name, (lo, hi) in ints.items():
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or not lo <= v <= hi:
                 raise ValueError(f"{name}={v!r} must be an int in {lo}..{hi}")
+        if self.bilin_frac > self.scale_frac:
+            raise ValueError(f"bilin_frac={self.bilin_frac} must not exceed "
+                             f"scale_frac={self.scale_frac}")
         if self.coef_frac >= self.coef_width:
             raise ValueError(f"coef_frac={self.coef_frac} must be below coef_width={self.coef_width}")
         if self.h_frac >= self.h_width:

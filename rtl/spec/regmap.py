@@ -29,7 +29,9 @@ from .params import BOX_SIZE_WIDTH, X_WIDTH, Y_WIDTH, FixedParams
 
 __all__ = ["Field", "Register", "REGISTERS", "registers", "by_name", "ADDR_WIDTH", "ID_VALUE",
            "FRAMING_ERRORS", "ERROR_COUNTER_WIDTH", "DECIM_WIDTH",
-           "VELOCITY_WIDTH", "COAST_RATE_WIDTH", "COAST_RATE_RESET"]
+           "VELOCITY_WIDTH", "COAST_RATE_WIDTH", "COAST_RATE_RESET", "SCALE_STEP_FRAC",
+           "SCALE_STEP_WIDTH", "SCALE_LIMIT_WIDTH", "SCALE_LIMIT_RESET", "SCALE_MARGIN_FRAC",
+           "SCALE_MARGIN_WIDTH", "SIZE_WIDTH", "SIZE_FRAC", "SCALE_Z_WIDTH"]
 
 #: Width of the sampling-step fields (``INIT_POS.decim``, ``POSITION.decim``).
 DECIM_WIDTH = 3
@@ -41,6 +43,23 @@ VELOCITY_WIDTH = 16
 #: reset is 5/16 (about 0.3, the rate the float what-if runs used).
 COAST_RATE_WIDTH = 4
 COAST_RATE_RESET = 5
+
+#: ``SCALE.step``: the scale step in ``1/2**SCALE_STEP_FRAC`` (20 is 1.0195);
+#: 0 turns the scale search off.
+SCALE_STEP_FRAC = 10
+SCALE_STEP_WIDTH = 8
+#: ``SCALE.limit``: the largest net number of scale steps from INIT_POS
+#: (48 steps of 1.0195 are about 2.5x either way).
+SCALE_LIMIT_WIDTH = 7
+SCALE_LIMIT_RESET = 48
+#: ``SCALE.margin``: the PSR a scale must gain over the current one, Q8.8.
+SCALE_MARGIN_FRAC = 8
+SCALE_MARGIN_WIDTH = 16
+#: ``SIZE``: the box size, unsigned Q12.4 pixels per axis.
+SIZE_WIDTH = 16
+SIZE_FRAC = 4
+#: ``SCALE_STATE.z``: the window's sample step in cells, Q.scale_frac.
+SCALE_Z_WIDTH = 16
 
 #: Byte address width of the AXI4-Lite slave (4 KiB window).
 ADDR_WIDTH = 12
@@ -113,6 +132,8 @@ class Register:
 
 F = Field
 _ERR = ERROR_COUNTER_WIDTH
+#: BOX_SIZE's reset side (and so SIZE's).
+_BOX_RESET = 64
 
 
 def registers(params=None):
@@ -252,8 +273,8 @@ def _map(psr_q, peak_q, grey, vel_frac):
             F("b", 0, 8, 0, "blue"), F("g", 8, 8, 255, "green"), F("r", 16, 8, 255, "red"),
         ), "Box colour, RGB888."),
         Register("BOX_SIZE", 0x058, "rw", (
-            F("w", 0, BOX_SIZE_WIDTH, 64, "box width in pixels"),
-            F("h", 16, BOX_SIZE_WIDTH, 64, "box height in pixels"),
+            F("w", 0, BOX_SIZE_WIDTH, _BOX_RESET, "box width in pixels"),
+            F("h", 16, BOX_SIZE_WIDTH, _BOX_RESET, "box height in pixels"),
             F("thickness", 28, 2, 1, "thickness - 1 (0..3 = 1..4 px)"),
         ), "Box drawn around the position."),
         Register("COAST_THRESHOLD", 0x05C, "rw", (
@@ -271,6 +292,29 @@ def _map(psr_q, peak_q, grey, vel_frac):
             F("y", 16, VELOCITY_WIDTH, 0, f"signed Q{VELOCITY_WIDTH - 1 - vel_frac}.{vel_frac} "
                                           "pixels a frame"),
         ), "Smoothed velocity of the window (full-resolution pixels), the coasting step."),
+        Register("SCALE", 0x068, "rw", (
+            F("step", 0, SCALE_STEP_WIDTH, 0, f"scale step in 1/{1 << SCALE_STEP_FRAC} "
+                                              "(each frame also tries z*(1 -/+ step)); 0 turns "
+                                              "the scale search off"),
+            F("limit", 8, SCALE_LIMIT_WIDTH, SCALE_LIMIT_RESET,
+              "largest net number of scale steps from start_at_init (bounds runaway growth)"),
+            F("margin", 16, SCALE_MARGIN_WIDTH, 0,
+              f"PSR a scale must gain over the current one, Q{16 - SCALE_MARGIN_FRAC}."
+              f"{SCALE_MARGIN_FRAC}"),
+        ), "Scale search (docs/core.md, \"Scale\"): three tracking passes a frame, the "
+           "scale of the highest PSR wins."),
+        Register("SIZE", 0x06C, "ro", (
+            F("w", 0, SIZE_WIDTH, 0, f"box width, Q{SIZE_WIDTH - SIZE_FRAC}."
+                                                   f"{SIZE_FRAC} pixels"),
+            F("h", 16, SIZE_WIDTH, 0, f"box height, Q{SIZE_WIDTH - SIZE_FRAC}."
+                                                    f"{SIZE_FRAC} pixels"),
+        ), "The tracked box size: BOX_SIZE at start_at_init and after reset (and while "
+           "SCALE.step is 0), scaled with every scale step; the box overlay draws it."),
+        Register("SCALE_STATE", 0x070, "ro", (
+            F("z", 0, SCALE_Z_WIDTH, 0, "window sample step in cells, Q.scale_frac "
+                                        "(CONFIG-independent: 1 << scale_frac is one cell)"),
+            F("n", 16, 8, 0, "signed net number of scale steps since start_at_init"),
+        ), "The scale search's state."),
     )
 
 

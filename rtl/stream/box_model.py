@@ -25,7 +25,7 @@ from .window_model import window_index
 
 __all__ = ["PPC", "pack_pixel", "unpack_pixel", "frame_to_beats", "beats_to_frame",
            "box_mask", "draw_box", "big_window_pixels", "read_back_window", "BIG_DTYPE",
-           "big_dtype"]
+           "big_dtype", "drawn_side"]
 
 #: Pixels per clock (per beat) of the video stream.
 PPC = 4
@@ -102,6 +102,14 @@ def beats_to_frame(lines):
     out = np.empty_like(ug)
     out[:, :, _UG934_ORDER] = ug
     return out
+
+
+def drawn_side(size_q):
+    """The side the overlay draws for a SIZE field (Q.SIZE_FRAC pixels):
+    rounded half up to whole pixels, saturated to the box's width."""
+    from ..spec.params import BOX_SIZE_WIDTH
+    from ..spec.regmap import SIZE_FRAC
+    return min((int(size_q) + (1 << (SIZE_FRAC - 1))) >> SIZE_FRAC, (1 << BOX_SIZE_WIDTH) - 1)
 
 
 def box_mask(fw, fh, box_x, box_y, box_w, box_h, thick):

@@ -9,7 +9,7 @@ from rtl.spec import layout
 from rtl.spec.regmap import by_name
 from sw_ps import regs
 
-__all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches", "step_matches"]
+__all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches", "step_matches", "rtl_box_size"]
 
 #: Box line thickness the PS sets (pixels).
 BOX_THICKNESS = 2
@@ -34,6 +34,15 @@ def box_for(tb, k, init_pos):
     return pos
 
 
+def rtl_box_size(res, scale_step, size):
+    """The box size an RTL tracker reports: SIZE (Q12.4) with the scale
+    search on, else the initial ``size`` (as :meth:`sim.model.FixedTracker.box_now`)."""
+    from rtl.spec.regmap import SIZE_FRAC
+    if not scale_step:
+        return size
+    return tuple(v / (1 << SIZE_FRAC) for v in res.size)
+
+
 def h_mismatches(got, model, parts):
     """Words of ``parts`` (read back from the RTL) that differ from the model's."""
     want = {layout.PART_A_RE: model.a_re, layout.PART_A_IM: model.a_im, layout.PART_B: model.b,
@@ -44,7 +53,9 @@ def h_mismatches(got, model, parts):
 def step_matches(res, r):
     """A frame's result as the PS read it (:class:`sw_ps.ops.FrameResult`)
     equals the model's step (:class:`sim.model.StepResult`): position, step,
-    peak, PSR, coasting and velocity."""
+    peak, PSR, coasting, velocity, and the scale search's SIZE and
+    SCALE_STATE."""
     return ((res.cx, res.cy, res.decim) == (r.cx, r.cy, r.k) and res.peak == r.peak
             and res.psr == r.psr and res.coasting == r.coasting
-            and tuple(res.velocity) == tuple(r.velocity))
+            and tuple(res.velocity) == tuple(r.velocity)
+            and tuple(res.size) == tuple(r.size) and (res.z, res.n) == (r.z, r.n))

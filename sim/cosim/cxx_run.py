@@ -22,8 +22,9 @@ import numpy as np
 
 from rtl.spec import layout
 from rtl.spec.params import FixedParams
-from rtl.stream.box_model import draw_box
-from sim.cosim.checks import BOX_RGB, BOX_THICKNESS, box_for, h_mismatches, step_matches
+from rtl.stream.box_model import draw_box, drawn_side
+from sim.cosim.checks import (BOX_RGB, BOX_THICKNESS, box_for, h_mismatches, rtl_box_size,
+                              step_matches)
 from sim.cosim.cxx_sim import TIMEOUT, CxxSim
 from sim.cosim.rtl_run import RtlStep, check_frame_size
 from sw_ps import driver, regs
@@ -111,7 +112,7 @@ class CxxBench:
         self.runner = CxxRunner(self.sim)
         self.keep_output = keep_output
         self.queue = []          # frames handed to the source, in order
-        self.irq_log = []        # (cycle, position) of every frame result
+        self.irq_log = []        # (cycle, drawn box (x, y, w, h)) of every frame result
         self.outputs = {}        # index -> output frame (RGB)
         self.t_reset = self.t_out0 = None   # (wall seconds, cycles) at reset, at output 0's end
 
@@ -150,7 +151,7 @@ class CxxBench:
     def read_result(self):
         """The PS's read of a frame's result (after its interrupt)."""
         res = self.runner.run(driver.read_result())
-        self.irq_log.append((self.runner.t_irq, (res.cx, res.cy)))
+        self.irq_log.append((self.runner.t_irq, (res.cx, res.cy, *map(drawn_side, res.size))))
         self._collect()
         return res
 
@@ -174,18 +175,28 @@ class CxxBench:
         return patch, passthrough_bad
 
 
-def _track(bench, model, frames, params, progress):
-    """Frames 1.. through the RTL and the model; returns the per-frame records."""
-    for k in range(1, len(frames)):
-        bench.push(frames[k])
+def _track(bench, model, frames, params, progress, paced=False):
+    """Frames 1.. through the RTL and the model; returns the per-frame records.
+
+    The frames follow each other at once, as a camera's do, or with
+    ``paced`` each only after the previous frame's result: a frame the core
+    is still busy for is skipped by the PL (an overrun) but not by the
+    model, so a frame size whose frame period is shorter than the core's
+    cycles (720p with the scale search) is run paced."""
+    if not paced:
+        for k in range(1, len(frames)):
+            bench.push(frames[k])
     steps = []
     scale = 1.0 / params.psr_scale
     for k in range(1, len(frames)):
+        if paced:
+            bench.push(frames[k])
         res = bench.read_result()
         r = model.step(frames[k])
         ok = step_matches(res, r)
         steps.append(dict(frame=k, rtl=[res.cx, res.cy], model=[r.cx, r.cy], decim=res.decim,
-                          model_decim=r.k, peak=res.peak,
+                          model_decim=r.k, size=list(res.size), model_size=list(r.size),
+                          z=res.z, model_z=r.z, peak=res.peak,
                           model_peak=r.peak, psr=res.psr, model_psr=r.psr, cycles=res.cycles,
                           flags=res.flags, match=ok))
         if progress:
@@ -195,14 +206,14 @@ def _track(bench, model, frames, params, progress):
     return steps
 
 
-def _check_video(bench, frames, init_pos, box_w, box_h):
-    """Output frames 2.. equal their input with the box at the position latched
-    at the frame's start; returns how many differ."""
+def _check_video(bench, frames, init_box):
+    """Output frames 2.. equal their input with the box (position and SIZE)
+    latched at the frame's start; returns how many differ."""
     errors = 0
     for k in range(1, len(frames)):
         out = bench.wait_out(k + 1)
-        bx, by = box_for(bench, k + 1, init_pos)
-        want = draw_box(frames[k], bx, by, box_w, box_h, BOX_THICKNESS, BOX_RGB)
+        bx, by, bw, bh = box_for(bench, k + 1, init_box)
+        want = draw_box(frames[k], bx, by, bw, bh, BOX_THICKNESS, BOX_RGB)
         if out is None:
             errors += 1
             print(f"frame {k}: no output frame", flush=True)
@@ -240,7 +251,7 @@ def failures(res):
 
 
 def _system_track(bench, scene, frames, params, *, seed, check_coefs, psr_threshold, progress,
-                  coast_threshold=0.0):
+                  coast_threshold=0.0, scale_step=0, scale_margin=0.0, paced=False):
     """The body of :func:`run_system_cxx` on an open bench."""
     from sim.model import FixedTracker
     from sw_ps.init import InitConfig
@@ -248,7 +259,8 @@ def _system_track(bench, scene, frames, params, *, seed, check_coefs, psr_thresh
     # -- the bit-exact model, initialised the way the PS will do it
     init_cfg = InitConfig(seed=seed)
     model = FixedTracker(params, psr_threshold=psr_threshold, init_config=init_cfg,
-                         coast_threshold=coast_threshold)
+                         coast_threshold=coast_threshold, scale_step=scale_step,
+                         scale_margin=scale_margin)
     model.init(frames[0], scene.box(0))
     x0, y0 = model.pos
     box_w, box_h = int(round(scene.box(0)[2])), int(round(scene.box(0)[3]))
@@ -261,15 +273,14 @@ def _system_track(bench, scene, frames, params, *, seed, check_coefs, psr_thresh
         h_bad = h_mismatches(bench.runner.run(driver.read_coefficients(params, h_parts)),
                              model, h_parts)
     pass_bad += int(not np.array_equal(bench.wait_out(1), frames[0]))  # the capture frame
-    bench.runner.run(driver.start_tracking(model.psr_threshold_q,
-                                           coast_threshold=model.coast_threshold_q))
+    bench.runner.run(driver.start_tracking(model.psr_threshold_q, **model.scale_registers()))
 
-    steps = _track(bench, model, frames, params, progress)
+    steps = _track(bench, model, frames, params, progress, paced)
     # -- A, B and Hc after the last update, read back through the BRAM port
     if check_coefs:
         coef_bad = h_mismatches(bench.runner.run(driver.read_coefficients(params)), model,
                                 driver.COEF_PARTS)
-    box_errors = _check_video(bench, frames, (x0, y0), box_w, box_h)
+    box_errors = _check_video(bench, frames, (x0, y0, box_w, box_h))
     c = bench.sim.counters()
     (w0, c0), (w1, c1) = bench.t_reset, bench.t_out0
     return dict(frames=len(frames), init=[x0, y0], steps=steps,
@@ -286,7 +297,8 @@ def _system_track(bench, scene, frames, params, *, seed, check_coefs, psr_thresh
 
 def run_system_cxx(*, sequence, frames, width=3840, height=2160, seed=0, check_coefs=False,
                    psr_threshold=0.0, video_dir=None, scale=0.25, check=True, progress=False,
-                   library=None, coast_threshold=0.0):
+                   library=None, coast_threshold=0.0, scale_step=0, scale_margin=0.0,
+                   paced=False):
     """``system_tb.system_track`` on the C++ harness; returns its result dict.
 
     The sequence and the checks are the cocotb bench's: frame 0 passes
@@ -318,7 +330,8 @@ def run_system_cxx(*, sequence, frames, width=3840, height=2160, seed=0, check_c
     try:
         res = _system_track(bench, scene, frames, params, seed=seed, check_coefs=check_coefs,
                             psr_threshold=psr_threshold, progress=progress,
-                            coast_threshold=coast_threshold)
+                            coast_threshold=coast_threshold, scale_step=scale_step,
+                            scale_margin=scale_margin, paced=paced)
     finally:
         if video_dir is not None:
             _save_video(bench, video_dir, scale)
@@ -371,14 +384,19 @@ class CxxTracker:
 
     name = "mosse4k-rtl"
 
-    def __init__(self, params=None, *, psr_threshold=0.0, coast_threshold=0.0, library=None):
+    def __init__(self, params=None, *, psr_threshold=0.0, coast_threshold=0.0, scale_step=0,
+                 scale_margin=0.0, library=None):
         if params is not None and params != FixedParams():
             raise ValueError("CxxTracker runs the default FixedParams (the emitted design)")
-        for name, v in (("psr_threshold", psr_threshold), ("coast_threshold", coast_threshold)):
+        for name, v in (("psr_threshold", psr_threshold), ("coast_threshold", coast_threshold),
+                        ("scale_margin", scale_margin)):
             if not isinstance(v, (int, float)) or v < 0:
                 raise ValueError(f"{name}={v!r} must be a number >= 0")
+        if not isinstance(scale_step, int) or isinstance(scale_step, bool) or not 0 <= scale_step < 256:
+            raise ValueError(f"scale_step={scale_step!r} must be an int in 0..255")
         self.psr_threshold = float(psr_threshold)
         self.coast_threshold = float(coast_threshold)
+        self.scale_step, self.scale_margin = scale_step, float(scale_margin)
         self.library = library
         self.bench = None
         self.last = None
@@ -402,7 +420,8 @@ class CxxTracker:
         self.bench.wait_out(1)
         self.bench.runner.run(driver.start_tracking(
             driver.psr_threshold_q(self.psr_threshold, params),
-            coast_threshold=driver.psr_threshold_q(self.coast_threshold, params)))
+            coast_threshold=driver.psr_threshold_q(self.coast_threshold, params),
+            scale_step=self.scale_step, scale_margin=driver.scale_margin_q(self.scale_margin)))
         self.pos = (x0, y0)
         return self
 
@@ -415,7 +434,7 @@ class CxxTracker:
         res = self.bench.read_result()
         self.last = RtlStep(**res.as_dict(), stalls=self.bench.sim.counters()["stalls"])
         self.pos = (self.last.cx, self.last.cy)
-        return True, box_at(*self.pos, self.size)
+        return True, box_at(*self.pos, rtl_box_size(self.last, self.scale_step, self.size))
 
     def __enter__(self):
         return self

@@ -16,6 +16,7 @@ from rtl.flow.simulators import BUILD, build_dir_for, run_cocotb
 from rtl.spec import timing
 from rtl.spec.params import BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH
 from sw_ps.ops import FrameResult
+from sim.cosim.checks import rtl_box_size
 
 __all__ = ["run_system", "run_rtl", "RtlTracker", "RtlStep", "HDL", "check_frame_size"]
 
@@ -131,16 +132,21 @@ class RtlTracker:
 
     name = "mosse4k-rtl"
 
-    def __init__(self, params=None, *, psr_threshold=0.0, coast_threshold=0.0,
-                 simulator="verilator", timeout_s=900.0):
+    def __init__(self, params=None, *, psr_threshold=0.0, coast_threshold=0.0, scale_step=0,
+                 scale_margin=0.0, simulator="verilator", timeout_s=900.0):
         from rtl.spec.params import FixedParams
         if params is not None and params != FixedParams():
             raise ValueError("RtlTracker runs the default FixedParams (the emitted design)")
         for name, v in (("psr_threshold", psr_threshold), ("coast_threshold", coast_threshold)):
             if not isinstance(v, (int, float)) or v < 0:
                 raise ValueError(f"{name}={v!r} must be a number >= 0")
+        if not isinstance(scale_step, int) or isinstance(scale_step, bool) or not 0 <= scale_step < 256:
+            raise ValueError(f"scale_step={scale_step!r} must be an int in 0..255")
+        if not isinstance(scale_margin, (int, float)) or scale_margin < 0:
+            raise ValueError(f"scale_margin={scale_margin!r} must be a number >= 0")
         self.psr_threshold = float(psr_threshold)
         self.coast_threshold = float(coast_threshold)
+        self.scale_step, self.scale_margin = scale_step, float(scale_margin)
         self.simulator = simulator
         self.timeout_s = timeout_s
         self.proc = None
@@ -162,7 +168,9 @@ class RtlTracker:
         np.save(self.dir / "frame_0.npy", frame)
         (self.dir / "init.json").write_text(json.dumps(dict(box=[float(v) for v in box],
                                                             psr_threshold=self.psr_threshold,
-                                                            coast_threshold=self.coast_threshold)))
+                                                            coast_threshold=self.coast_threshold,
+                                                            scale_step=self.scale_step,
+                                                            scale_margin=self.scale_margin)))
         self.k = 0
         self.log = open(self.dir / "sim.log", "w")
         self.proc = subprocess.Popen(
@@ -196,7 +204,7 @@ class RtlTracker:
         r = self._wait(self.dir / f"result_{self.k}.json")
         self.last = RtlStep(**r)
         self.pos = (self.last.cx, self.last.cy)
-        return True, box_at(*self.pos, self.size)
+        return True, box_at(*self.pos, rtl_box_size(self.last, self.scale_step, self.size))
 
     def __enter__(self):
         return self

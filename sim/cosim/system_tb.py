@@ -15,9 +15,16 @@ AXI4-Lite must equal it.
 Parameters (``COCOTB_PARAMS``): sequence, frames, width, height, workdir,
 seed, check_coefs, psr_threshold, result (path of the JSON written); the
 server (:func:`system_server`) takes serve_dir, workdir, width, height.
+
+``MOSSE4K_SKIP_LAST_VIDEO=1`` in the environment (the Icarus case of
+cocotb_tests/test_system.py) ends :func:`system_track` at the last frame's
+result: that frame's output video is not checked (the result's
+``video_checked`` lists the frames whose video was, ``box_errors`` is None
+when none was).
 """
 
 import json
+import os
 import pathlib
 import time
 
@@ -150,11 +157,12 @@ async def ps_initialise(tb, params, frame0, x0, y0, box_w, box_h, init_cfg):
     return patch
 
 
-async def check_video(tb, frames, init_pos, box_w, box_h):
-    """Output frames 2.. equal their input with the box at the position latched
-    at the frame's start; returns how many differ."""
+async def check_video(tb, frames, checked, init_pos, box_w, box_h):
+    """The output of each input frame k in ``checked`` (output frame k + 1)
+    equals its input with the box at the position latched at the frame's
+    start; returns how many differ."""
     errors = 0
-    for k in range(1, len(frames)):
+    for k in checked:
         out = await tb.wait_out(k + 1)
         bx, by = box_for(tb, k + 1, init_pos)
         want = draw_box(frames[k], bx, by, box_w, box_h, BOX_THICKNESS, BOX_RGB)
@@ -199,7 +207,8 @@ async def system_track(dut):
     # -- the bit-exact model, initialised the way the PS will do it ---------
     init_cfg = InitConfig(seed=P["seed"])
     model = FixedTracker(params, psr_threshold=P.get("psr_threshold", 0.0), init_config=init_cfg,
-                         coast_threshold=P.get("coast_threshold", 0.0))
+                         coast_threshold=P.get("coast_threshold", 0.0),
+                         scale_step=P.get("scale_step", 0), scale_margin=P.get("scale_margin", 0.0))
     model.init(frames[0], scene.box(0))
     x0, y0 = model.pos
     box_w, box_h = int(round(scene.box(0)[2])), int(round(scene.box(0)[3]))
@@ -211,8 +220,7 @@ async def system_track(dut):
         got = await tb.runner.run(driver.read_coefficients(params, h_parts))
         assert _h_mismatches(got, model, h_parts) == 0, "Hc after h_from_ps differs"
     await tb.wait_out(1)  # the capture frame leaves unchanged too
-    await tb.runner.run(driver.start_tracking(model.psr_threshold_q,
-                                              coast_threshold=model.coast_threshold_q))
+    await tb.runner.run(driver.start_tracking(model.psr_threshold_q, **model.scale_registers()))
 
     steps = await track(tb, model, frames, params)
     mismatches = sum(not st["match"] for st in steps)
@@ -221,12 +229,27 @@ async def system_track(dut):
     if P.get("check_coefs"):
         got = await tb.runner.run(driver.read_coefficients(params))
         coef_mismatch = _h_mismatches(got, model, driver.COEF_PARTS)
-    box_errors = await check_video(tb, frames, (x0, y0), box_w, box_h)
+    # The last frame's result comes well before the frame's end: checking its
+    # output video means streaming the rest of it (~1.9 M clocks at 4K,
+    # minutes on Icarus at about 10 k clocks/s). The Icarus case of
+    # test_system.py skips that one check and ends here; the Verilator cases
+    # check every frame's video. An unchecked frame is not counted as a
+    # pass: it is left out of video_checked, and box_errors is None when no
+    # frame's video was checked.
+    skip_last = os.environ.get("MOSSE4K_SKIP_LAST_VIDEO") == "1"
+    checked = list(range(1, len(frames) - 1 if skip_last else len(frames)))
+    if skip_last:
+        dut._log.warning("frame %d: output video NOT checked (MOSSE4K_SKIP_LAST_VIDEO=1: the run "
+                         "ends at its result); the Verilator cases of "
+                         "cocotb_tests/test_system.py check it", len(frames) - 1)
+    box_errors = (await check_video(tb, frames, checked, (x0, y0), box_w, box_h)
+                  if checked else None)
     stalls = int(dut.stalls.value)
     sink_errors = int(dut.sink_errors.value)
     result = dict(sequence=P["sequence"], width=P["width"], height=P["height"],
                   frames=len(frames), init=[x0, y0], steps=steps, mismatches=mismatches,
-                  box_errors=box_errors, stalls=stalls, sink_errors=sink_errors,
+                  video_checked=checked, box_errors=box_errors, stalls=stalls,
+                  sink_errors=sink_errors,
                   coef_mismatches=coef_mismatch,
                   # frame 0 streams with Python asleep: the simulator's own speed
                   stream_cycles_per_s=(tb.out_times[0][1] - tb.t_reset[1])
@@ -235,7 +258,7 @@ async def system_track(dut):
     pathlib.Path(P["result"]).write_text(json.dumps(result, indent=1))
     assert mismatches == 0, f"{mismatches} frames differ from the model"
     assert not coef_mismatch, f"{coef_mismatch} A/B/Hc words differ from the model"
-    assert box_errors == 0, f"{box_errors} output frames wrong"
+    assert box_errors in (0, None), f"{box_errors} output frames wrong"  # None: none checked
     assert stalls == 0, f"input tready fell for {stalls} clocks with no back-pressure"
     assert sink_errors == 0, f"{sink_errors} framing errors on the output"
 
@@ -277,7 +300,9 @@ async def system_server(dut):
     await tb.wait_out(1)
     await tb.runner.run(driver.start_tracking(
         driver.psr_threshold_q(init.get("psr_threshold", 0.0), params),
-        coast_threshold=driver.psr_threshold_q(init.get("coast_threshold", 0.0), params)))
+        coast_threshold=driver.psr_threshold_q(init.get("coast_threshold", 0.0), params),
+        scale_step=init.get("scale_step", 0),
+        scale_margin=driver.scale_margin_q(init.get("scale_margin", 0.0))))
     _write_json(d / "ready.json", dict(init=[x0, y0]))
     k = 1
     while _wait_file(d / f"frame_{k}.npy", stop=d / "done"):

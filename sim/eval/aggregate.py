@@ -99,6 +99,8 @@ def _tracker_entries(tracker_names, unavailable, done, meta, errors, opts):
         if name in ("mosse4k-hw", "mosse4k-float", "mosse4k-rtl"):
             e["psr_threshold"] = opts.psr_threshold
             e["coast_threshold"] = opts.coast_threshold
+            e["scale_step"] = opts.scale_step
+            e["scale_margin"] = opts.scale_margin
         elif name == "mosse4k-hw-nogate":
             e["psr_threshold"] = 0.0
         trackers[name] = e

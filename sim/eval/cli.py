@@ -15,6 +15,7 @@ import sys
 from ..otb import find_sequences
 from ..scenes import SUITE
 from .protocol import (COAST_PREFIX, COAST_SWEEP, DEFAULT_COAST_THRESHOLD, DEFAULT_NANOTRACK_DIR, DEFAULT_OUT, DEFAULT_PSR_THRESHOLD,
+                       DEFAULT_SCALE_MARGIN, DEFAULT_SCALE_STEP,
                        DEFAULT_RTL_FRAMES, DEFAULT_RTL_SEQUENCES, HOLD_SWEEP, PSR_SWEEP,
                        RTL_NAME, RTL_REFERENCE)
 from .registry import RTL_HARNESSES, TRACKERS, EvalOptions, coast_name
@@ -86,6 +87,12 @@ def build_parser():
     ap.add_argument("--coast-threshold", type=float, default=DEFAULT_COAST_THRESHOLD,
                     help=f"occlusion hold (COAST_THRESHOLD) of mosse4k-hw/-float/-rtl; 0 never "
                          f"coasts (default {DEFAULT_COAST_THRESHOLD:g})")
+    ap.add_argument("--scale-step", type=int, default=DEFAULT_SCALE_STEP,
+                    help=f"scale search step (SCALE.step, 1/1024) of mosse4k-hw/-float/-rtl; 0 "
+                         f"turns it off (default {DEFAULT_SCALE_STEP})")
+    ap.add_argument("--scale-margin", type=float, default=DEFAULT_SCALE_MARGIN,
+                    help=f"PSR a scale must gain over the current one (SCALE.margin; default "
+                         f"{DEFAULT_SCALE_MARGIN:g})")
     ap.add_argument("--coast-sweep", type=float, nargs="*", default=None, metavar="T",
                     help=f"also run mosse4k-hw at these coast thresholds (default on full runs: "
                          f"{' '.join(f'{t:g}' for t in COAST_SWEEP)}; no values: none)")
@@ -155,6 +162,8 @@ def _check_args(ap, a):
         ap.error(f"--jobs {a.jobs} must be >= 1")
     if a.psr_threshold < 0:
         ap.error(f"--psr-threshold {a.psr_threshold} must be >= 0")
+    if not 0 <= a.scale_step <= 255 or a.scale_margin < 0:
+        ap.error("--scale-step must be in 0..255 and --scale-margin >= 0")
     if a.coast_threshold < 0 or any(t < 0 for t in a.coast_sweep or ()):
         ap.error("--coast-threshold/--coast-sweep thresholds must be >= 0")
     if not 0 <= a.uw_strength <= 2:
@@ -265,6 +274,7 @@ def main(argv=None):
     cpu = os.cpu_count() or 1
     opts = EvalOptions(psr_threshold=a.psr_threshold, nanotrack_dir=a.nanotrack_dir,
                        coast_threshold=a.coast_threshold, scales=tuple(a.scale),
+                       scale_step=a.scale_step, scale_margin=a.scale_margin,
                        cv_threads=(max(1, cpu // jobs) if jobs > 1 else None),
                        rtl_harness=a.rtl_harness)
     rtl_specs, rtl_errors = [], []
@@ -291,6 +301,8 @@ def _merge_from_args(results, a, rtl_items, argv):
     thr = run.get("psr_threshold", a.psr_threshold)
     opts = EvalOptions(psr_threshold=thr, nanotrack_dir=a.nanotrack_dir,
                        coast_threshold=run.get("coast_threshold", a.coast_threshold),
+                       scale_step=run.get("scale_step", a.scale_step),
+                       scale_margin=run.get("scale_margin", a.scale_margin),
                        rtl_harness=a.rtl_harness)
     specs, errors = resolve_rtl_sequences(rtl_items, saved, otb, a.rtl_frames, a.width,
                                           a.height, a.seed_offset)

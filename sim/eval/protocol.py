@@ -72,6 +72,17 @@ DEFAULT_COAST_THRESHOLD = 8.0
 COAST_SWEEP = (6.0, 7.0, 10.0)
 COAST_PREFIX = "mosse4k-hw@coast="
 
+# ----------------------------------------------------------------------------
+# the scale search (SCALE)
+# ----------------------------------------------------------------------------
+
+#: SCALE.step of ``mosse4k-hw``, ``mosse4k-float`` and ``mosse4k-rtl``, in
+#: 1/1024 (20 is a step of 1.0195, the float what-if runs' 1.02); 0 turns the
+#: scale search off (``mosse4k-hw-noscale``).
+DEFAULT_SCALE_STEP = 20
+#: SCALE.margin: the PSR a scale must gain over the current one.
+DEFAULT_SCALE_MARGIN = 1.0
+
 #: Attributes of the per-attribute plots (the scene generator's names).
 PLOT_ATTRIBUTES = tuple(ATTRIBUTES)
 #: OTB attribute codes (attributes.txt) mapped to the scene names; other

@@ -13,7 +13,8 @@ from rtl.spec.params import FixedParams
 
 from .adapters import ModelAdapter, OpenCvAdapter, TrackerUnavailable
 from .protocol import (COAST_PREFIX, DEFAULT_COAST_THRESHOLD, DEFAULT_NANOTRACK_DIR,
-                       DEFAULT_PSR_THRESHOLD, HOLD_SUFFIX, SWEEP_PREFIX)
+                       DEFAULT_PSR_THRESHOLD, DEFAULT_SCALE_MARGIN, DEFAULT_SCALE_STEP,
+                       HOLD_SUFFIX, SWEEP_PREFIX)
 
 #: PSR registers are unsigned fixed point with ``psr_frac`` fraction bits.
 PSR_SCALE = 1.0 / FixedParams().psr_scale
@@ -29,6 +30,10 @@ class EvalOptions:
         Update gate of ``mosse4k-hw``, ``mosse4k-float`` and ``mosse4k-rtl``.
     coast_threshold : float
         Their occlusion hold (``COAST_THRESHOLD``; 0 never coasts).
+    scale_step : int
+        Their scale search (``SCALE.step`` in 1/1024; 0 turns it off).
+    scale_margin : float
+        ``SCALE.margin`` (PSR).
     nanotrack_dir : str
         Folder holding NanoTrack's ``backbone.onnx`` and ``head.onnx``.
     scales : tuple of (name, scale)
@@ -42,6 +47,8 @@ class EvalOptions:
     """
     psr_threshold: float = DEFAULT_PSR_THRESHOLD
     coast_threshold: float = DEFAULT_COAST_THRESHOLD
+    scale_step: int = DEFAULT_SCALE_STEP
+    scale_margin: float = DEFAULT_SCALE_MARGIN
     nanotrack_dir: str = str(DEFAULT_NANOTRACK_DIR)
     scales: tuple = ()
     cv_threads: int = None
@@ -117,19 +124,25 @@ def _check_none(opts):
     return None
 
 
-def _build_fixed(name, opts, threshold, hold=False, params=None, coast=None, adaptive=True):
-    """The bit-exact model; ``coast`` None takes ``opts.coast_threshold``."""
+def _build_fixed(name, opts, threshold, hold=False, params=None, coast=None, adaptive=True,
+                 scale=True):
+    """The bit-exact model; ``coast`` None takes ``opts.coast_threshold``,
+    ``scale`` False turns the scale search off."""
     from ..model import FixedTracker
     coast = opts.coast_threshold if coast is None else coast
+    step = opts.scale_step if scale and adaptive else 0
     return ModelAdapter(name, FixedTracker(params, psr_threshold=threshold,
-                                           coast_threshold=coast, adaptive=adaptive),
+                                           coast_threshold=coast, adaptive=adaptive,
+                                           scale_step=step, scale_margin=opts.scale_margin),
                         psr_scale=PSR_SCALE, scale=opts.scale_of(name), hold=hold)
 
 
 def _build_float(name, opts, params=None, grey="fixed"):
     from sw_ps.float_tracker import FloatTracker
     return ModelAdapter(name, FloatTracker(params, psr_threshold=opts.psr_threshold, grey=grey,
-                                           coast_threshold=opts.coast_threshold),
+                                           coast_threshold=opts.coast_threshold,
+                                           scale_step=opts.scale_step,
+                                           scale_margin=opts.scale_margin),
                         psr_scale=1.0, scale=opts.scale_of(name))
 
 
@@ -150,7 +163,8 @@ def _build_rtl(name, opts):
     # Expected interface: FixedTracker's (init(frame, box), update(frame) ->
     # (ok, box), .last.psr in Q16.16, .last.updated, .last.cycles) and close().
     ad = ModelAdapter(name, cls(psr_threshold=opts.psr_threshold,
-                                coast_threshold=opts.coast_threshold),
+                                coast_threshold=opts.coast_threshold,
+                                scale_step=opts.scale_step, scale_margin=opts.scale_margin),
                       psr_scale=PSR_SCALE, scale=opts.scale_of(name))
     # A failed frame (a timeout, the simulator gone) leaves the co-simulation
     # out of step: waiting up to the timeout on every later frame is no use.
@@ -217,8 +231,16 @@ TRACKERS = {s.name: s for s in (
                 lambda n, o: _build_fixed(n, o, o.psr_threshold, coast=0.0, adaptive=False),
                 hardware=True),
     TrackerSpec("mosse4k-hw-window", "ours", "ablation: bit-exact model with the "
-                "size-adaptive window and sub-pixel peak only (no occlusion hold), same gate",
+                "size-adaptive window and sub-pixel peak only (no scale search, no occlusion "
+                "hold), same gate",
+                lambda n, o: _build_fixed(n, o, o.psr_threshold, coast=0.0, scale=False),
+                hardware=True),
+    TrackerSpec("mosse4k-hw-scale", "ours", "ablation: bit-exact model with the "
+                "size-adaptive window and the scale search (no occlusion hold), same gate",
                 lambda n, o: _build_fixed(n, o, o.psr_threshold, coast=0.0), hardware=True),
+    TrackerSpec("mosse4k-hw-noscale", "ours", "ablation: bit-exact model with the "
+                "size-adaptive window and the occlusion hold (no scale search), same gate",
+                lambda n, o: _build_fixed(n, o, o.psr_threshold, scale=False), hardware=True),
     TrackerSpec("mosse4k-float", "ours", "float64 reference (sw_ps.float_tracker."
                 "FloatTracker) on the bit-exact model's 8-bit grey, same gate", _build_float),
     TrackerSpec("mosse4k-hw-grey10", "ours", "bit-exact model elaborated for 10-bit grey "

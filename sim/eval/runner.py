@@ -336,7 +336,8 @@ def run_evaluation(specs, tracker_names, opts=None, jobs=1, sweep=(), progress=T
         loadavg=dict(start=load0, end=_loadavg()),
         python=platform.python_version(), numpy=np.__version__, opencv=cv2.__version__,
         machine=platform.machine(), psr_threshold=opts.psr_threshold,
-        coast_threshold=opts.coast_threshold,
+        coast_threshold=opts.coast_threshold, scale_step=opts.scale_step,
+        scale_margin=opts.scale_margin,
         rtl_status=check_tracker("mosse4k-rtl", opts) or "available",
         nanotrack_dir=opts.nanotrack_dir, scales=dict(opts.scales)))
     return aggregate(outputs, tracker_names, unavailable, sweep, opts, extra, rtl_outputs,

@@ -15,7 +15,7 @@ from rtl.spec.regmap import ADDR_WIDTH, ID_VALUE, REGISTERS, Field, Register, by
 
 CONST = config_constants()
 #: Unmapped word addresses: holes in the map, just past it, the top of the window.
-HOLES = [0x01C, 0x04C, 0x068, 0x06C, 0x800, 0xFFC]
+HOLES = [0x01C, 0x04C, 0x074, 0x078, 0x800, 0xFFC]
 TIMEOUT = 64
 
 

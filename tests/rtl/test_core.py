@@ -119,18 +119,22 @@ def same(a, b):
     return [int(x) for x in np.asarray(a).flat] == [int(x) for x in np.asarray(b).flat]
 
 
-#: (PSR gate, grey bits, sampling step, coast): coasting from frame COAST_FROM on
-CASES = [(0.0, 8, 0, False), (1000.0, 8, 0, False), (0.0, 10, 2, False), (0.0, 8, 1, True)]
+#: (PSR gate, grey bits, sampling step, coast, SCALE.step): coasting from
+#: frame COAST_FROM on
+CASES = [(0.0, 8, 0, False, 0), (1000.0, 8, 0, False, 0), (0.0, 10, 2, False, 0),
+         (0.0, 8, 1, True, 0), (0.0, 8, 1, False, 60)]
 COAST_FROM = 3
 
 
-@pytest.mark.parametrize("gate,grey_bits,decim,coast", CASES)
-def test_core_steps_against_model(gate, grey_bits, decim, coast):
+@pytest.mark.parametrize("gate,grey_bits,decim,coast,scale", CASES)
+def test_core_steps_against_model(gate, grey_bits, decim, coast, scale):
     """Every step bit-exact; at steps 2 and 4 (cells of 2x2 and 4x4 pixels)
     the positions stay full-resolution; with ``coast`` the threshold rises
     above any PSR at frame COAST_FROM, and from then the window moves at
-    the velocity the earlier frames built up."""
-    n = COAST_FROM + 2 if coast else 4
+    the velocity the earlier frames built up; with ``scale`` three scales
+    run a frame (a large step and no margin, so that the scale, SIZE and
+    the sampling step move in a few frames)."""
+    n = COAST_FROM + 2 if coast else (6 if scale else 4)
     size = 10 << decim
     scene = Scene(SceneConfig(name="core", width=160 << decim, height=96 << decim, frames=n,
                               target_size=size, max_speed=2.0 * (1 << decim), seed=3,
@@ -138,7 +142,8 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast):
     frames = [scene.frame(k) for k in range(len(scene))]
     fw, fh = 160 << decim, 96 << decim
     p = P.replace(grey_bits=grey_bits)
-    model = FixedTracker(p, psr_threshold=gate, init_config=InitConfig(n_samples=4))
+    model = FixedTracker(p, psr_threshold=gate, init_config=InitConfig(n_samples=4),
+                         scale_step=scale)
     model.init(frames[0], scene.box(0), decim=decim)
     x0, y0 = model.pos
     dut = TrackerCore(p)
@@ -157,6 +162,11 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast):
         ctx.set(dut.init_k, decim)
         ctx.set(dut.coast_rate, model.coast_rate)
         ctx.set(dut.psr_threshold, model.psr_threshold_q)
+        ctx.set(dut.scale_step, model.scale_step)
+        ctx.set(dut.scale_limit, model.scale_limit)
+        ctx.set(dut.scale_margin, model.scale_margin_field)
+        ctx.set(dut.box_w, model.box_size[0])
+        ctx.set(dut.box_h, model.box_size[1])
         await b.pulse(dut.cmd_start_at_init)
         # PATCH TO PS
         await b.pulse(dut.cmd_capture_patch)
@@ -179,14 +189,16 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast):
             assert ctx.get(dut.capture)
             if coast and k == COAST_FROM:
                 ctx.set(dut.coast_threshold, (1 << p.psr_width) - 1)
-            px, py = ctx.get(dut.pos_x), ctx.get(dut.pos_y)
-            assert ctx.get(dut.pos_k) == decim
-            await b.stream_big(big_items(grey(frames[k]), px, py, p, decim))
+            px, py, pk = ctx.get(dut.pos_x), ctx.get(dut.pos_y), ctx.get(dut.pos_k)
+            assert scale or pk == decim
+            await b.stream_big(big_items(grey(frames[k]), px, py, p, pk))
             await b.wait(~dut.busy)
             step = dict(pos=(ctx.get(dut.pos_x), ctx.get(dut.pos_y)), peak=ctx.get(dut.peak),
                         psr=ctx.get(dut.psr), updated=ctx.get(dut.updated),
                         cycles=ctx.get(dut.cycles), coasting=ctx.get(dut.coasting),
-                        velocity=(ctx.get(dut.vel_x), ctx.get(dut.vel_y)))
+                        velocity=(ctx.get(dut.vel_x), ctx.get(dut.vel_y)),
+                        k=ctx.get(dut.pos_k), z=ctx.get(dut.scale_z), n=ctx.get(dut.scale_n),
+                        size=(ctx.get(dut.size_w), ctx.get(dut.size_h)))
             step["coefs"] = await b.read_coefs(p)
             log["steps"].append(step)
 
@@ -206,7 +218,7 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast):
     init = log["init"]
     assert same(init[layout.PART_H_RE], model.h_re) and same(init[layout.PART_H_IM], model.h_im)
     assert same(init[layout.PART_B], model.b)
-    updated_any = skipped_any = False
+    updated_any = skipped_any = scaled_any = decim_moved = False
     for k, step in enumerate(log["steps"], start=1):
         if coast and k == COAST_FROM:
             model.coast_threshold_q = (1 << p.psr_width) - 1
@@ -216,6 +228,10 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast):
         assert r.coasting == (coast and k >= COAST_FROM)
         assert step["peak"] == r.peak and step["psr"] == r.psr, k
         assert step["updated"] == r.updated, k
+        assert (step["k"], step["z"], step["n"], step["size"]) == (r.k, r.z, r.n, r.size), \
+            (k, step["k"], step["z"], step["n"], step["size"], r.k, r.z, r.n, r.size)
+        scaled_any |= r.n != 0
+        decim_moved |= r.k != decim
         c = step["coefs"]
         assert same(c[layout.PART_A_RE], model.a_re) and same(c[layout.PART_A_IM], model.a_im)
         assert same(c[layout.PART_B], model.b), k
@@ -226,6 +242,8 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast):
     # coasting): none
     assert updated_any == (gate == 0.0)
     assert skipped_any == (gate > 0.0 or coast)
+    # the scale search moved the scale and, across a cell size, the step
+    assert scaled_any == bool(scale) and decim_moved == bool(scale)
     if coast:
         # the coasting frames moved by the velocity, which is not zero
         last = log["steps"][COAST_FROM - 2:]
