@@ -36,7 +36,10 @@ P = cocotb_params()
 SEED = P.get("seed", 1)
 CONSTANTS = P.get("constants", {})
 #: Unmapped word addresses: holes in the map, past its end, the top of the window.
-HOLES = (0x01C, 0x04C, 0x068, 0x06C, 0x400, 0xFFC)
+#: Unmapped words: two inside the map, the two after its last register, two far off.
+_END = max(r.offset for r in REGISTERS) + 4
+HOLES = (0x01C, 0x04C, _END, _END + 4, 0x400, 0xFFC)
+assert not {r.offset for r in REGISTERS} & set(HOLES)
 
 
 @contextlib.contextmanager

@@ -15,7 +15,10 @@ from rtl.spec.regmap import ADDR_WIDTH, ID_VALUE, REGISTERS, Field, Register, by
 
 CONST = config_constants()
 #: Unmapped word addresses: holes in the map, just past it, the top of the window.
-HOLES = [0x01C, 0x04C, 0x074, 0x078, 0x800, 0xFFC]
+#: Unmapped words: two inside the map, the two after its last register, two far off.
+_END = max(r.offset for r in REGISTERS) + 4
+HOLES = (0x01C, 0x04C, _END, _END + 4, 0x800, 0xFFC)
+assert not {r.offset for r in REGISTERS} & set(HOLES)
 TIMEOUT = 64
 
 
@@ -552,7 +555,7 @@ def test_random_traffic_against_model(rng):
     """Random writes, reads and status pulses with random strobes, channel
     skew and stalls, compared with the model after every transaction."""
     prng = random.Random(int(rng.integers(1 << 32)))
-    addrs = [r.offset for r in REGISTERS] + HOLES
+    addrs = [r.offset for r in REGISTERS] + list(HOLES)
     w1c = [r for r in REGISTERS if r.access == "w1c"]
 
     async def bench(dut, bus, ctx):
