@@ -42,7 +42,7 @@ from rtl.fft.model import fft2d
 from rtl.spec.gauss import gauss_table
 from rtl.spec.params import FixedParams
 from rtl.peak_model import displacement, peak_model, psr_model, subpixel
-from rtl.position_model import (clamp_decim, coast_coordinate, fit_decim, new_coordinate,
+from rtl.position_model import (clamp_decim, coast_coordinate, fit_decim,
                                 velocity_update)
 from rtl.spec.regmap import (COAST_RATE_RESET, COAST_RATE_WIDTH, SCALE_LIMIT_RESET,
                               SCALE_LIMIT_WIDTH, SCALE_STEP_WIDTH, SIZE_FRAC, VELOCITY_WIDTH)

@@ -30,11 +30,18 @@ import numpy as np
 from rtl.spec.params import FixedParams
 from sw_ps.frames import box_at
 from .metrics import evaluate
+from .eval.protocol import (DEFAULT_COAST_THRESHOLD, DEFAULT_PSR_THRESHOLD, DEFAULT_SCALE_MARGIN,
+                            DEFAULT_SCALE_STEP)
 from .model import FixedTracker
 
 __all__ = ["run_model", "annotate", "plot_trajectory", "main"]
 
 BACKENDS = ("model", "verilator", "cocotb", "icarus")
+#: The tracker's registers on every backend: ``make eval``'s defaults
+#: (PSR gate, occlusion hold, scale search), so that ``make sim`` runs the
+#: tracker as it is evaluated.
+TRACKER = dict(psr_threshold=DEFAULT_PSR_THRESHOLD, coast_threshold=DEFAULT_COAST_THRESHOLD,
+               scale_step=DEFAULT_SCALE_STEP, scale_margin=DEFAULT_SCALE_MARGIN)
 #: The cocotb bench's simulator of each backend that runs through it.
 COCOTB_SIMULATORS = {"cocotb": "verilator", "icarus": "icarus"}
 
@@ -122,11 +129,11 @@ def run_model(scene, frames, progress=True):
     ``seconds`` (tracker time only) and ``last_frame``.
     """
     from tqdm import tqdm
-    trk = FixedTracker()
+    trk = FixedTracker(**TRACKER)
     f0 = scene.frame(0)
     trk.init(f0, scene.box(0))
     positions = [list(trk.pos)]
-    boxes = [list(box_at(*trk.pos, trk.size))]
+    boxes = [list(box_at(*trk.pos, trk.box_now()))]
     steps = [dict(peak=None, psr=None, updated=None)]
     spent = 0.0
     frame = f0
@@ -136,7 +143,7 @@ def run_model(scene, frames, progress=True):
         r = trk.step(frame)
         spent += time.perf_counter() - t0
         positions.append([r.cx, r.cy])
-        boxes.append(list(box_at(r.cx, r.cy, trk.size)))
+        boxes.append(list(box_at(r.cx, r.cy, trk.box_now())))
         steps.append(dict(peak=r.peak, psr=r.psr, updated=r.updated))
     return dict(positions=positions, boxes=boxes, steps=steps, seconds=spent, last_frame=frame,
                 flags=trk.flags.as_dict())
@@ -197,11 +204,12 @@ def main(argv=None):
     else:
         if a.backend == "verilator":
             from .cosim.cxx_run import run_rtl_cxx
-            res = run_rtl_cxx(scene, frames, out=out, progress=not a.no_progress)
+            res = run_rtl_cxx(scene, frames, out=out, progress=not a.no_progress,
+                              tracker=TRACKER)
         else:
             from .cosim.rtl_run import run_rtl
             res = run_rtl(scene, frames, simulator=COCOTB_SIMULATORS[a.backend], out=out,
-                          progress=not a.no_progress)
+                          progress=not a.no_progress, tracker=TRACKER)
         mismatches = res["mismatches"]
         cycles = res["cycles_per_frame"]
         annotate_video(out / "video", scene, res["boxes"], out / "video.gif")

@@ -65,7 +65,7 @@ def run(tmp_path_factory):
     argv = ["--synthetic", *SYNTHETIC, "--frames", str(FRAMES), "--width", "640",
             "--height", "360", "--sequences", str(CAR4), *map(str, bad), "--underwaterize",
             "--trackers", *TRACKERS, "mosse4k-rtl", "--out", str(out), "--jobs", "2",
-            "--psr-sweep", "8", "--psr-hold", CHOSEN, "--coast-sweep", "6",
+            "--psr-sweep", "8", "--psr-hold", CHOSEN, "--coast-sweep", "6", "--margin-sweep", "2",
             "--nanotrack-dir", str(NANO_DIR),
             "--no-progress",
             "--docs", str(tmp / "docs" / "evaluation.md")]
@@ -81,9 +81,13 @@ def run(tmp_path_factory):
 
 def test_results_shape(run):
     out, r, _ = run
-    assert set(TRACKERS + ["mosse4k-rtl", "mosse4k-hw@coast=6"]) == set(r["trackers"])
+    assert set(TRACKERS + ["mosse4k-rtl", "mosse4k-hw@coast=6", "mosse4k-hw@margin=2"]) == \
+        set(r["trackers"])
     assert r["trackers"]["mosse4k-hw@coast=6"]["description"].endswith("(coast sweep)")
+    assert r["trackers"]["mosse4k-hw@margin=2"]["description"].endswith("(margin sweep)")
     assert r["run"]["coast_threshold"] == ev.DEFAULT_COAST_THRESHOLD
+    assert (r["run"]["scale_step"], r["run"]["scale_margin"]) == (ev.DEFAULT_SCALE_STEP,
+                                                                 ev.DEFAULT_SCALE_MARGIN)
     good = SYNTHETIC + ["Car4", "Car4-uw"]
     for name in TRACKERS:
         t = r["trackers"][name]

@@ -9,7 +9,8 @@ from rtl.spec import layout
 from rtl.spec.regmap import by_name
 from sw_ps import regs
 
-__all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches", "step_matches", "rtl_box_size"]
+__all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches", "step_matches", "rtl_box_size",
+           "step_record"]
 
 #: Box line thickness the PS sets (pixels).
 BOX_THICKNESS = 2
@@ -34,13 +35,23 @@ def box_for(tb, k, init_pos):
     return pos
 
 
-def rtl_box_size(res, scale_step, size):
-    """The box size an RTL tracker reports: SIZE (Q12.4) with the scale
-    search on, else the initial ``size`` (as :meth:`sim.model.FixedTracker.box_now`)."""
+def step_record(k, res, r):
+    """The JSON record of frame ``k``: the RTL's result as the PS read it
+    (``res``) beside the model's step (``r``), and whether they match."""
+    return dict(frame=k, rtl=[res.cx, res.cy], model=[r.cx, r.cy], decim=res.decim,
+                model_decim=r.k, size=list(res.size), model_size=list(r.size), z=res.z,
+                model_z=r.z, peak=res.peak, model_peak=r.peak, psr=res.psr, model_psr=r.psr,
+                cycles=res.cycles, flags=res.flags, match=step_matches(res, r))
+
+
+def rtl_box_size(size_q, scale_step, size):
+    """The box size an RTL tracker reports: SIZE (``size_q``, Q12.4) with
+    the scale search on, else the initial ``size`` (as
+    :meth:`sim.model.FixedTracker.box_now`)."""
     from rtl.spec.regmap import SIZE_FRAC
     if not scale_step:
         return size
-    return tuple(v / (1 << SIZE_FRAC) for v in res.size)
+    return tuple(v / (1 << SIZE_FRAC) for v in size_q)
 
 
 def h_mismatches(got, model, parts):

@@ -24,7 +24,7 @@ from rtl.spec import layout
 from rtl.spec.params import FixedParams
 from rtl.stream.box_model import draw_box, drawn_side
 from sim.cosim.checks import (BOX_RGB, BOX_THICKNESS, box_for, h_mismatches, rtl_box_size,
-                              step_matches)
+                              step_record)
 from sim.cosim.cxx_sim import TIMEOUT, CxxSim
 from sim.cosim.rtl_run import RtlStep, check_frame_size
 from sw_ps import driver, regs
@@ -193,12 +193,8 @@ def _track(bench, model, frames, params, progress, paced=False):
             bench.push(frames[k])
         res = bench.read_result()
         r = model.step(frames[k])
-        ok = step_matches(res, r)
-        steps.append(dict(frame=k, rtl=[res.cx, res.cy], model=[r.cx, r.cy], decim=res.decim,
-                          model_decim=r.k, size=list(res.size), model_size=list(r.size),
-                          z=res.z, model_z=r.z, peak=res.peak,
-                          model_peak=r.peak, psr=res.psr, model_psr=r.psr, cycles=res.cycles,
-                          flags=res.flags, match=ok))
+        steps.append(step_record(k, res, r))
+        ok = steps[-1]["match"]
         if progress:
             print(f"frame {k}: RTL ({res.cx}, {res.cy}) psr {res.psr * scale:.2f}, model "
                   f"({r.cx}, {r.cy}) psr {r.psr * scale:.2f}, {res.cycles} cycles"
@@ -344,15 +340,16 @@ def run_system_cxx(*, sequence, frames, width=3840, height=2160, seed=0, check_c
     return res
 
 
-def run_rtl_cxx(scene, frames, out=None, progress=True):
-    """``sim/run.py``'s ``verilator`` backend: positions, boxes, steps and the RTL's figures."""
-    from sw_ps.frames import box_at
+def run_rtl_cxx(scene, frames, out=None, progress=True, tracker=None):
+    """``sim/run.py``'s ``verilator`` backend: positions, boxes, steps and the
+    RTL's figures (``tracker``: as :func:`sim.cosim.rtl_run.run_rtl`)."""
+    from sim.cosim.rtl_run import rtl_boxes
+    tracker = tracker or {}
     video = pathlib.Path(out) / "video" if out is not None else None
     res = run_system_cxx(sequence=scene.config.name, frames=frames, width=scene.config.width,
-                         height=scene.config.height, video_dir=video, progress=progress)
-    size = (scene.box(0)[2], scene.box(0)[3])
-    positions = [res["init"]] + [s["rtl"] for s in res["steps"]]
-    boxes = [list(box_at(x, y, size)) for x, y in positions]
+                         height=scene.config.height, video_dir=video, progress=progress,
+                         **tracker)
+    positions, boxes = rtl_boxes(res, scene, tracker)
     steps = [dict(peak=None, psr=None, updated=None)] + [
         dict(peak=s["peak"], psr=s["psr"], updated=None) for s in res["steps"]]
     return dict(positions=positions, boxes=boxes, steps=steps, seconds=res["wall_s"],
@@ -434,7 +431,7 @@ class CxxTracker:
         res = self.bench.read_result()
         self.last = RtlStep(**res.as_dict(), stalls=self.bench.sim.counters()["stalls"])
         self.pos = (self.last.cx, self.last.cy)
-        return True, box_at(*self.pos, rtl_box_size(self.last, self.scale_step, self.size))
+        return True, box_at(*self.pos, rtl_box_size(self.last.size, self.scale_step, self.size))
 
     def __enter__(self):
         return self

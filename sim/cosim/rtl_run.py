@@ -37,7 +37,8 @@ def check_frame_size(width, height):
 
 
 def run_system(*, sequence, frames, simulator="verilator", width=3840, height=2160, seed=0,
-               check_coefs=False, psr_threshold=0.0, name=None, video_dir=None, scale=0.25):
+               check_coefs=False, psr_threshold=0.0, name=None, video_dir=None, scale=0.25,
+               coast_threshold=0.0, scale_step=0, scale_margin=0.0):
     """Run the system test; returns its result dict (see system_tb.py).
 
     With ``video_dir``, the output video of the tracked frames is kept there
@@ -56,7 +57,8 @@ def run_system(*, sequence, frames, simulator="verilator", width=3840, height=21
         result.unlink()
     params = dict(sequence=sequence, frames=frames, width=width, height=height,
                   workdir=str(work), seed=seed, check_coefs=check_coefs,
-                  psr_threshold=psr_threshold, result=str(result))
+                  psr_threshold=psr_threshold, coast_threshold=coast_threshold,
+                  scale_step=scale_step, scale_margin=scale_margin, result=str(result))
     try:
         run_cocotb(sources=[top, HDL], toplevel="tb_mosse", module="sim.cosim.system_tb",
                    simulator=simulator, build_name=build_name, params=params, timing=True,
@@ -84,16 +86,26 @@ def _save_video(work, video_dir, width, height, scale):
         cv2.imwrite(str(video_dir / f"out_{k:03d}.png"), cv2.cvtColor(small, cv2.COLOR_RGB2BGR))
 
 
-def run_rtl(scene, frames, simulator="verilator", out=None, progress=True):
-    """``sim/run.py`` backend: positions, boxes, steps and the RTL's figures."""
+def rtl_boxes(res, scene, tracker):
+    """The boxes of a system run's result (``steps`` with ``size``, SIZE
+    as read): the initial box's size, or SIZE with the scale search on."""
     from sw_ps.frames import box_at
+    size = (scene.box(0)[2], scene.box(0)[3])
+    positions = [res["init"]] + [s["rtl"] for s in res["steps"]]
+    sizes = [size] + [rtl_box_size(s["size"], tracker.get("scale_step", 0), size) for s in res["steps"]]
+    return positions, [list(box_at(x, y, sz)) for (x, y), sz in zip(positions, sizes)]
+
+
+def run_rtl(scene, frames, simulator="verilator", out=None, progress=True, tracker=None):
+    """``sim/run.py`` backend: positions, boxes, steps and the RTL's figures.
+    ``tracker`` holds :func:`run_system`'s tracker settings (psr_threshold,
+    coast_threshold, scale_step, scale_margin)."""
+    tracker = tracker or {}
     video = pathlib.Path(out) / "video" if out is not None else None
     res = run_system(sequence=scene.config.name, frames=frames, simulator=simulator,
                      width=scene.config.width, height=scene.config.height,
-                     name=f"sim_{simulator}", video_dir=video)
-    size = (scene.box(0)[2], scene.box(0)[3])
-    positions = [res["init"]] + [s["rtl"] for s in res["steps"]]
-    boxes = [list(box_at(x, y, size)) for x, y in positions]
+                     name=f"sim_{simulator}", video_dir=video, **tracker)
+    positions, boxes = rtl_boxes(res, scene, tracker)
     steps = [dict(peak=None, psr=None, updated=None)] + [
         dict(peak=s["peak"], psr=s["psr"], updated=None) for s in res["steps"]]
     cycles = [s["cycles"] for s in res["steps"]]
@@ -204,7 +216,7 @@ class RtlTracker:
         r = self._wait(self.dir / f"result_{self.k}.json")
         self.last = RtlStep(**r)
         self.pos = (self.last.cx, self.last.cy)
-        return True, box_at(*self.pos, rtl_box_size(self.last, self.scale_step, self.size))
+        return True, box_at(*self.pos, rtl_box_size(self.last.size, self.scale_step, self.size))
 
     def __enter__(self):
         return self

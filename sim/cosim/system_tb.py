@@ -35,8 +35,8 @@ from cocotb.triggers import ClockCycles, Event, FallingEdge, First, RisingEdge, 
 from rtl.flow.simulators import cocotb_params
 from rtl.spec import layout, timing
 from rtl.spec.params import FixedParams
-from rtl.stream.box_model import draw_box
-from sim.cosim.checks import BOX_RGB, BOX_THICKNESS, box_for, step_matches
+from rtl.stream.box_model import draw_box, drawn_side
+from sim.cosim.checks import BOX_RGB, BOX_THICKNESS, box_for, step_record
 from sim.cosim.checks import h_mismatches as _h_mismatches
 from sim.cosim.ps_runner import CocotbRunner
 from sim.model import FixedTracker
@@ -135,7 +135,7 @@ class SystemTB:
     async def read_result(self):
         """The PS's read of a frame's result (after its interrupt)."""
         res = await self.runner.run(driver.read_result())
-        self.irq_log.append((self.t_irq, (res.cx, res.cy)))
+        self.irq_log.append((self.t_irq, (res.cx, res.cy, *map(drawn_side, res.size))))
         return res
 
 
@@ -157,15 +157,15 @@ async def ps_initialise(tb, params, frame0, x0, y0, box_w, box_h, init_cfg):
     return patch
 
 
-async def check_video(tb, frames, checked, init_pos, box_w, box_h):
+async def check_video(tb, frames, checked, init_box):
     """The output of each input frame k in ``checked`` (output frame k + 1)
-    equals its input with the box at the position latched at the frame's
+    equals its input with the box (position and SIZE) latched at the frame's
     start; returns how many differ."""
     errors = 0
     for k in checked:
         out = await tb.wait_out(k + 1)
-        bx, by = box_for(tb, k + 1, init_pos)
-        want = draw_box(frames[k], bx, by, box_w, box_h, BOX_THICKNESS, BOX_RGB)
+        bx, by, bw, bh = box_for(tb, k + 1, init_box)
+        want = draw_box(frames[k], bx, by, bw, bh, BOX_THICKNESS, BOX_RGB)
         if not np.array_equal(out, want):
             errors += 1
             tb.dut._log.error("frame %d: output video differs from the input with the box at "
@@ -182,10 +182,8 @@ async def track(tb, model, frames, params):
     for k in range(1, len(frames)):
         res = await tb.read_result()
         r = model.step(frames[k])
-        ok = step_matches(res, r)
-        steps.append(dict(frame=k, rtl=[res.cx, res.cy], model=[r.cx, r.cy], peak=res.peak,
-                          model_peak=r.peak, psr=res.psr, model_psr=r.psr, cycles=res.cycles,
-                          flags=res.flags, match=ok))
+        steps.append(step_record(k, res, r))
+        ok = steps[-1]["match"]
         scale = 1.0 / params.psr_scale
         tb.dut._log.info("frame %d: RTL (%d, %d) psr %.2f, model (%d, %d) psr %.2f, %d cycles%s",
                          k, res.cx, res.cy, res.psr * scale, r.cx, r.cy, r.psr * scale,
@@ -242,7 +240,7 @@ async def system_track(dut):
         dut._log.warning("frame %d: output video NOT checked (MOSSE4K_SKIP_LAST_VIDEO=1: the run "
                          "ends at its result); the Verilator cases of "
                          "cocotb_tests/test_system.py check it", len(frames) - 1)
-    box_errors = (await check_video(tb, frames, checked, (x0, y0), box_w, box_h)
+    box_errors = (await check_video(tb, frames, checked, (x0, y0, box_w, box_h))
                   if checked else None)
     stalls = int(dut.stalls.value)
     sink_errors = int(dut.sink_errors.value)

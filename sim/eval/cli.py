@@ -15,10 +15,10 @@ import sys
 from ..otb import find_sequences
 from ..scenes import SUITE
 from .protocol import (COAST_PREFIX, COAST_SWEEP, DEFAULT_COAST_THRESHOLD, DEFAULT_NANOTRACK_DIR, DEFAULT_OUT, DEFAULT_PSR_THRESHOLD,
-                       DEFAULT_SCALE_MARGIN, DEFAULT_SCALE_STEP,
+                       DEFAULT_SCALE_MARGIN, DEFAULT_SCALE_STEP, MARGIN_PREFIX, MARGIN_SWEEP,
                        DEFAULT_RTL_FRAMES, DEFAULT_RTL_SEQUENCES, HOLD_SWEEP, PSR_SWEEP,
                        RTL_NAME, RTL_REFERENCE)
-from .registry import RTL_HARNESSES, TRACKERS, EvalOptions, coast_name
+from .registry import RTL_HARNESSES, TRACKERS, EvalOptions, coast_name, margin_name
 from .report import write_docs, write_outputs
 from .runner import merge_rtl_check, run_evaluation, run_rtl_check
 from .sources import (SourceSpec, parse_rtl_item, resolve_rtl_sequences, spec_from_meta,
@@ -93,6 +93,9 @@ def build_parser():
     ap.add_argument("--scale-margin", type=float, default=DEFAULT_SCALE_MARGIN,
                     help=f"PSR a scale must gain over the current one (SCALE.margin; default "
                          f"{DEFAULT_SCALE_MARGIN:g})")
+    ap.add_argument("--margin-sweep", type=float, nargs="*", default=None, metavar="M",
+                    help=f"also run mosse4k-hw at these scale margins (default on full runs: "
+                         f"{' '.join(f'{t:g}' for t in MARGIN_SWEEP)}; no values: none)")
     ap.add_argument("--coast-sweep", type=float, nargs="*", default=None, metavar="T",
                     help=f"also run mosse4k-hw at these coast thresholds (default on full runs: "
                          f"{' '.join(f'{t:g}' for t in COAST_SWEEP)}; no values: none)")
@@ -150,7 +153,8 @@ def _check_args(ap, a):
         ap.error(f"--rtl-frames {a.rtl_frames}: need at least 2")
     if a.rtl_merge and not a.from_results:
         ap.error("--rtl-merge needs --from-results JSON (the results to merge into)")
-    bad = [t for t in a.trackers if t not in TRACKERS and not t.startswith(COAST_PREFIX)]
+    bad = [t for t in a.trackers
+           if t not in TRACKERS and not t.startswith((COAST_PREFIX, MARGIN_PREFIX))]
     if bad:
         ap.error(f"unknown tracker(s) {', '.join(bad)}; known: {', '.join(TRACKERS)}")
     for name, _ in a.scale:
@@ -162,8 +166,9 @@ def _check_args(ap, a):
         ap.error(f"--jobs {a.jobs} must be >= 1")
     if a.psr_threshold < 0:
         ap.error(f"--psr-threshold {a.psr_threshold} must be >= 0")
-    if not 0 <= a.scale_step <= 255 or a.scale_margin < 0:
-        ap.error("--scale-step must be in 0..255 and --scale-margin >= 0")
+    if not 0 <= a.scale_step <= 255 or a.scale_margin < 0 or any(
+            t < 0 for t in a.margin_sweep or ()):
+        ap.error("--scale-step must be in 0..255, --scale-margin and --margin-sweep >= 0")
     if a.coast_threshold < 0 or any(t < 0 for t in a.coast_sweep or ()):
         ap.error("--coast-threshold/--coast-sweep thresholds must be >= 0")
     if not 0 <= a.uw_strength <= 2:
@@ -269,6 +274,9 @@ def main(argv=None):
     coast = a.coast_sweep if a.coast_sweep is not None else (() if a.quick else COAST_SWEEP)
     trackers += [coast_name(t) for t in coast
                  if t != a.coast_threshold and coast_name(t) not in trackers]
+    margins = a.margin_sweep if a.margin_sweep is not None else (() if a.quick else MARGIN_SWEEP)
+    trackers += [margin_name(t) for t in margins
+                 if t != a.scale_margin and margin_name(t) not in trackers]
     specs, otb = _build_specs(ap, a, frames, width, height)
     jobs = min(a.jobs, len(specs))
     cpu = os.cpu_count() or 1

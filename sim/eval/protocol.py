@@ -80,8 +80,15 @@ COAST_PREFIX = "mosse4k-hw@coast="
 #: 1/1024 (20 is a step of 1.0195, the float what-if runs' 1.02); 0 turns the
 #: scale search off (``mosse4k-hw-noscale``).
 DEFAULT_SCALE_STEP = 20
-#: SCALE.margin: the PSR a scale must gain over the current one.
+#: SCALE.margin: the PSR a scale must gain over the current one. Chosen on
+#: the developers' sequences (``--scale-margin`` 0, 1, 3: 0.690 / 0.547,
+#: 0.883 / 0.694, 0.901 / 0.689 P@20 / AUC on the four real ones; without a
+#: margin Jogging-1 is lost); the full run repeats the sweep as
+#: ``mosse4k-hw@margin=M`` rows.
 DEFAULT_SCALE_MARGIN = 1.0
+#: Margins a full run also evaluates.
+MARGIN_SWEEP = (0.0, 0.5, 2.0)
+MARGIN_PREFIX = "mosse4k-hw@margin="
 
 #: Attributes of the per-attribute plots (the scene generator's names).
 PLOT_ATTRIBUTES = tuple(ATTRIBUTES)

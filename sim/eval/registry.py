@@ -14,7 +14,7 @@ from rtl.spec.params import FixedParams
 from .adapters import ModelAdapter, OpenCvAdapter, TrackerUnavailable
 from .protocol import (COAST_PREFIX, DEFAULT_COAST_THRESHOLD, DEFAULT_NANOTRACK_DIR,
                        DEFAULT_PSR_THRESHOLD, DEFAULT_SCALE_MARGIN, DEFAULT_SCALE_STEP,
-                       HOLD_SUFFIX, SWEEP_PREFIX)
+                       HOLD_SUFFIX, MARGIN_PREFIX, SWEEP_PREFIX)
 
 #: PSR registers are unsigned fixed point with ``psr_frac`` fraction bits.
 PSR_SCALE = 1.0 / FixedParams().psr_scale
@@ -125,15 +125,17 @@ def _check_none(opts):
 
 
 def _build_fixed(name, opts, threshold, hold=False, params=None, coast=None, adaptive=True,
-                 scale=True):
-    """The bit-exact model; ``coast`` None takes ``opts.coast_threshold``,
-    ``scale`` False turns the scale search off."""
+                 scale=True, margin=None):
+    """The bit-exact model; ``coast`` and ``margin`` None take
+    ``opts.coast_threshold`` and ``opts.scale_margin``, ``scale`` False
+    turns the scale search off."""
     from ..model import FixedTracker
     coast = opts.coast_threshold if coast is None else coast
+    margin = opts.scale_margin if margin is None else margin
     step = opts.scale_step if scale and adaptive else 0
     return ModelAdapter(name, FixedTracker(params, psr_threshold=threshold,
                                            coast_threshold=coast, adaptive=adaptive,
-                                           scale_step=step, scale_margin=opts.scale_margin),
+                                           scale_step=step, scale_margin=margin),
                         psr_scale=PSR_SCALE, scale=opts.scale_of(name), hold=hold)
 
 
@@ -297,7 +299,7 @@ def build_tracker(name, opts=None):
         The tracker cannot be built here.
     """
     opts = opts or EvalOptions()
-    if name.startswith(COAST_PREFIX):
+    if name.startswith((COAST_PREFIX, MARGIN_PREFIX)):
         return spec_of(name).build(name, opts)
     if name.startswith(SWEEP_PREFIX):
         t, hold = _parse_sweep_name(name)
@@ -315,12 +317,17 @@ def spec_of(name):
         return TrackerSpec(name, "ours", f"bit-exact model, COAST_THRESHOLD {t:g} (coast sweep)",
                            lambda n, o: _build_fixed(n, o, o.psr_threshold, coast=t),
                            hardware=True, default=False)
+    if name.startswith(MARGIN_PREFIX):
+        t = _parse_variant(name, MARGIN_PREFIX, "scale margin")
+        return TrackerSpec(name, "ours", f"bit-exact model, SCALE.margin {t:g} (margin sweep)",
+                           lambda n, o: _build_fixed(n, o, o.psr_threshold, margin=t),
+                           hardware=True, default=False)
     return TRACKERS[name]
 
 
 def check_tracker(name, opts):
     """None if ``name`` can run here, else the reason (a string)."""
-    if name.startswith((SWEEP_PREFIX, COAST_PREFIX)):
+    if name.startswith((SWEEP_PREFIX, COAST_PREFIX, MARGIN_PREFIX)):
         return None
     try:
         TRACKERS[name].check(opts)
@@ -339,15 +346,25 @@ def coast_name(threshold):
     return f"{COAST_PREFIX}{threshold:g}"
 
 
+def margin_name(margin):
+    """The tracker name of a margin sweep run: ``mosse4k-hw@margin=M``."""
+    return f"{MARGIN_PREFIX}{margin:g}"
+
+
 def _parse_coast_name(name):
     """``mosse4k-hw@coast=T`` -> ``T`` (a clear error for a bad number)."""
-    rest = name[len(COAST_PREFIX):]
+    return _parse_variant(name, COAST_PREFIX, "coast threshold")
+
+
+def _parse_variant(name, prefix, what):
+    """``<prefix>T`` -> ``T >= 0`` (a clear error for a bad number)."""
+    rest = name[len(prefix):]
     try:
         t = float(rest)
     except ValueError:
-        raise KeyError(f"tracker {name!r}: {rest!r} is not a coast threshold") from None
+        raise KeyError(f"tracker {name!r}: {rest!r} is not a {what}") from None
     if not t >= 0:
-        raise KeyError(f"tracker {name!r}: the coast threshold must be >= 0")
+        raise KeyError(f"tracker {name!r}: the {what} must be >= 0")
     return t
 
 
