@@ -16,6 +16,7 @@ from rtl.spec.params import FixedParams
 from rtl.spec.regmap import REGISTERS, by_name
 from sim.cosim.cxx_run import CxxTracker, failures, run_system_cxx
 from sim.cosim.cxx_sim import CxxSim, check_sequence, raster_beats
+from sim.zoom_scene import zoom_frames
 from sw_ps import regs
 
 
@@ -48,28 +49,14 @@ def test_system_720p_scale_paced(lib):
     _clean(r, 4)
 
 
-def _zoom_frames(n, grow, w=1280, h=720, side=120, seed=7):
-    """A textured target on a flat background, scaled by ``grow`` a frame."""
-    import cv2
-    rng = np.random.default_rng(seed)
-    tex = cv2.GaussianBlur(rng.integers(0, 256, (side, side, 3), dtype=np.uint8), (7, 7), 0)
-    frames = []
-    for k in range(n):
-        s = int(round(side * grow ** k))
-        img = np.full((h, w, 3), 80, np.uint8)
-        y0, x0 = h // 2 - s // 2, w // 2 - s // 2 + 3 * k
-        img[y0:y0 + s, x0:x0 + s] = cv2.resize(tex, (s, s), interpolation=cv2.INTER_LINEAR)
-        frames.append(img)
-    return frames, (w // 2 - side / 2, h // 2 - side / 2, side, side)
-
-
 def test_tracker_scaling_target_rtl_equals_model(lib):
     """A growing target through CxxTracker and FixedTracker with the same
     registers: position, SIZE, SCALE_STATE and POSITION.decim equal frame by
     frame, and the scale does move (up, across a cell size)."""
     from sim.cosim.checks import step_matches
     from sim.model import FixedTracker
-    frames, box = _zoom_frames(9, 1.04)
+    frames, box = zoom_frames(9, 1.04, width=1280, height=720, side=120, shift=3, seed=7,
+                              blur=7)
     model = FixedTracker(scale_step=20, scale_margin=0.5).init(frames[0], box)
     ks = {model.decim}
     with CxxTracker(scale_step=20, scale_margin=0.5, library=lib) as rtl:

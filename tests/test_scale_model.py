@@ -11,6 +11,7 @@ from rtl.spec.params import FixedParams
 from rtl.spec.regmap import SIZE_FRAC, SIZE_WIDTH
 from rtl.stream.decim_model import cell_grid, decimated_size, window_cells
 from sim.model import FixedTracker
+from sim.zoom_scene import zoom_frames
 from sw_ps.float_tracker import FloatTracker
 
 P = FixedParams()
@@ -128,26 +129,10 @@ def test_renormalise_and_size():
     assert sm.size_after((top, 5), 1, 255) == (top, 6)
 
 
-def _zoom_scene(n, grow, seed=3, h=360, w=480, side=90):
-    """A textured target on a flat background, scaled by ``grow`` a frame."""
-    import cv2
-    rng = np.random.default_rng(seed)
-    tex = cv2.GaussianBlur(rng.integers(0, 256, (side, side, 3), dtype=np.uint8), (5, 5), 0)
-    frames = []
-    for k in range(n):
-        s = int(round(side * grow ** k))
-        img = np.full((h, w, 3), 90, np.uint8)
-        t = cv2.resize(tex, (s, s), interpolation=cv2.INTER_LINEAR)
-        y0, x0 = h // 2 - s // 2, w // 2 - s // 2
-        img[y0:y0 + s, x0:x0 + s] = t
-        frames.append(img)
-    return frames, (w // 2 - side / 2, h // 2 - side / 2, side, side)
-
-
 @pytest.mark.parametrize("grow", [1.015, 1 / 1.015])
 @pytest.mark.parametrize("cls", [FixedTracker, FloatTracker])
 def test_box_follows_a_scaling_target(grow, cls):
-    frames, box = _zoom_scene(30, grow)
+    frames, box = zoom_frames(30, grow)
     t = cls(scale_step=20, scale_margin=0.5).init(frames[0], box)
     for f in frames[1:]:
         _, out = t.update(f)
@@ -157,7 +142,7 @@ def test_box_follows_a_scaling_target(grow, cls):
 
 
 def test_scale_off_keeps_the_box_and_one_cell():
-    frames, box = _zoom_scene(12, 1.02)
+    frames, box = zoom_frames(12, 1.02)
     t = FixedTracker(scale_step=0).init(frames[0], box)
     for f in frames[1:]:
         _, out = t.update(f)
