@@ -144,12 +144,15 @@ def main(argv=None):
     print("bench: Verilator, HDL video source, 4K ...", flush=True)
     vf = run_system(sequence="reef_haze", frames=2, simulator="verilator",
                     name="system_verilator")
-    worst = max(s["cycles"] for s in vf["steps"])
     print("bench: Verilator, cocotbext-axi video source ...", flush=True)
     vc = cocotb_stream_speed()
     print("bench: Verilator, C++ harness, 4K ...", flush=True)
     from sim.cosim.cxx_run import run_system_cxx
-    vx = run_system_cxx(sequence="reef_haze", frames=2)
+    # the tracker as make eval runs it (three scales, the update): the
+    # processing does not depend on the image, so this is the worst case
+    from sim.eval.protocol import TRACKER_SETTINGS
+    vx = run_system_cxx(sequence="reef_haze", frames=2, **TRACKER_SETTINGS)
+    worst = max(s["cycles"] for s in vx["steps"])
     speeds = {"verilator_fast": vf["stream_cycles_per_s"], "verilator_cocotb": vc,
               "verilator_cpp": vx["cycles_per_s"]}
     if not a.skip_icarus:

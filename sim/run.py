@@ -30,18 +30,16 @@ import numpy as np
 from rtl.spec.params import FixedParams
 from sw_ps.frames import box_at
 from .metrics import evaluate
-from .eval.protocol import (DEFAULT_COAST_THRESHOLD, DEFAULT_PSR_THRESHOLD, DEFAULT_SCALE_MARGIN,
-                            DEFAULT_SCALE_STEP)
+from .eval.protocol import TRACKER_SETTINGS
 from .model import FixedTracker
 
 __all__ = ["run_model", "annotate", "plot_trajectory", "main"]
 
 BACKENDS = ("model", "verilator", "cocotb", "icarus")
-#: The tracker's registers on every backend: ``make eval``'s defaults
-#: (PSR gate, occlusion hold, scale search), so that ``make sim`` runs the
-#: tracker as it is evaluated.
-TRACKER = dict(psr_threshold=DEFAULT_PSR_THRESHOLD, coast_threshold=DEFAULT_COAST_THRESHOLD,
-               scale_step=DEFAULT_SCALE_STEP, scale_margin=DEFAULT_SCALE_MARGIN)
+#: The tracker's registers on every backend: ``make eval``'s (PSR gate,
+#: occlusion hold, scale search), so that ``make sim`` runs the tracker as
+#: it is evaluated.
+TRACKER = TRACKER_SETTINGS
 #: The cocotb bench's simulator of each backend that runs through it.
 COCOTB_SIMULATORS = {"cocotb": "verilator", "icarus": "icarus"}
 

@@ -86,6 +86,12 @@ DEFAULT_SCALE_STEP = 20
 #: margin Jogging-1 is lost); the full run repeats the sweep as
 #: ``mosse4k-hw@margin=M`` rows.
 DEFAULT_SCALE_MARGIN = 1.0
+#: The tracker's settings as ``make eval`` runs ``mosse4k-hw`` (the keyword
+#: arguments of ``FixedTracker``, ``run_system`` and ``run_system_cxx``):
+#: ``make sim`` and ``make bench`` run the same.
+TRACKER_SETTINGS = dict(psr_threshold=DEFAULT_PSR_THRESHOLD,
+                        coast_threshold=DEFAULT_COAST_THRESHOLD,
+                        scale_step=DEFAULT_SCALE_STEP, scale_margin=DEFAULT_SCALE_MARGIN)
 #: Margins a full run also evaluates.
 MARGIN_SWEEP = (0.0, 0.5, 2.0)
 MARGIN_PREFIX = "mosse4k-hw@margin="
