@@ -41,7 +41,7 @@ class SceneConfig:
     seed : int
         Seed (>= 0) of every random choice of the sequence.
     target_size : int
-        Nominal side of the target in pixels, 8..200. The target's box is
+        Nominal side of the target in pixels, 8..400. The target's box is
         about ``1.1 x 0.65`` times this.
     max_speed : float
         Upper bound (px/frame) of the target centre's speed, camera shake
@@ -93,8 +93,8 @@ class SceneConfig:
             raise ValueError(f"frames {self.frames} must be >= 1")
         if self.seed < 0:
             raise ValueError(f"seed {self.seed} must be >= 0")
-        if not 8 <= self.target_size <= 200:
-            raise ValueError(f"target_size {self.target_size} is out of range 8..200")
+        if not 8 <= self.target_size <= 400:
+            raise ValueError(f"target_size {self.target_size} is out of range 8..400")
         if min(self.width, self.height) < 4 * self.target_size:
             raise ValueError(f"target_size {self.target_size} is too big for the "
                              f"{self.width}x{self.height} frame (needs a side of at least "

@@ -378,6 +378,31 @@ def test_metric_sanity(run):
     assert r["trackers"]["opencv-mosse"]["sequences"]["Car4"]["precision_20"] >= 0.9
 
 
+def test_big_target_group(tmp_path):
+    """--synthetic-big runs suite scenes again with big targets, in a group
+    of their own (named NAME-big, the target size recorded)."""
+    out = tmp_path / "big"
+    ev.main(["--no-synthetic", "--synthetic-big", "easy_haze", "--width", "1280",
+             "--height", "960", "--frames", "4", "--trackers", "mosse4k-hw",
+             "--coast-sweep", "--margin-sweep", "--psr-sweep", "--out", str(out),
+             "--no-progress"])
+    r = json.loads((out / "results.json").read_text())
+    meta = r["sequences"]["easy_haze-big"]
+    assert meta["group"] == "synthetic-big" and meta["evaluated"]
+    assert meta["source"]["big"] is True
+    assert meta["source"]["scene"]["target_size"] == ev.BIG_TARGET_SIZE
+    assert "synthetic-big" in r["trackers"]["mosse4k-hw"]["groups"]
+
+
+def test_big_target_too_big_for_the_frame_is_one_line(capsys):
+    with pytest.raises(SystemExit) as e:
+        ev.main(["--no-synthetic", "--synthetic-big", "easy_haze", "--width", "640",
+                 "--height", "360", "--trackers", "mosse4k-hw", "--no-progress"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "--synthetic-big easy_haze" in err and "too big" in err
+
+
 def test_unknown_tracker_is_an_argparse_error(capsys):
     with pytest.raises(SystemExit) as e:
         ev.main(["--trackers", "mosse4k-hw", "bogus", "--no-synthetic"])

@@ -92,7 +92,7 @@ from .facts import Facts
 from .protocol import (COAST_SWEEP, DEFAULT_COAST_THRESHOLD, DEFAULT_PSR_THRESHOLD,
                        DEFAULT_RTL_SEQUENCES, HW_CLOCK_HZ, HW_CYCLES_PER_FRAME, HW_FPS,
                        HW_FPS_KEY, MARGIN_SWEEP, PSR_SWEEP, DEFAULT_SCALE_MARGIN,
-                       DEFAULT_SCALE_STEP)
+                       DEFAULT_SCALE_STEP, BIG_SUITE, BIG_TARGET_SIZE)
 from .registry import DEFAULT_SCALES, TRACKERS, EvalOptions, TrackerSpec, build_tracker, \
     check_tracker
 from .report import render_docs, render_markdown, write_docs, write_outputs
@@ -102,7 +102,7 @@ from .tables import rtl_summary, summary_table
 
 __all__ = ["HW_CLOCK_HZ", "HW_CYCLES_PER_FRAME", "HW_FPS", "HW_FPS_KEY", "DEFAULT_PSR_THRESHOLD",
            "PSR_SWEEP", "DEFAULT_COAST_THRESHOLD", "COAST_SWEEP", "DEFAULT_SCALE_STEP",
-           "DEFAULT_SCALE_MARGIN", "MARGIN_SWEEP", "TRACKERS", "DEFAULT_SCALES", "DEFAULT_RTL_SEQUENCES",
+           "DEFAULT_SCALE_MARGIN", "MARGIN_SWEEP", "BIG_SUITE", "BIG_TARGET_SIZE", "TRACKERS", "DEFAULT_SCALES", "DEFAULT_RTL_SEQUENCES",
            "TrackerAdapter", "TrackerUnavailable", "TrackerSpec", "EvalOptions", "SourceSpec",
            "Facts", "aggregate", "available_trackers", "evaluated_sequences",
            "build_tracker", "check_tracker", "evaluate_sequence", "run_evaluation",

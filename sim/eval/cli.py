@@ -7,6 +7,7 @@ an exit status and environment errors into one line on stderr.
 """
 
 import argparse
+import dataclasses
 import json
 import os
 import pathlib
@@ -14,7 +15,7 @@ import sys
 
 from ..otb import find_sequences
 from ..scenes import SUITE
-from .protocol import (COAST_PREFIX, COAST_SWEEP, DEFAULT_COAST_THRESHOLD, DEFAULT_NANOTRACK_DIR, DEFAULT_OUT, DEFAULT_PSR_THRESHOLD,
+from .protocol import (BIG_SUITE, BIG_TARGET_SIZE, COAST_PREFIX, COAST_SWEEP, DEFAULT_COAST_THRESHOLD, DEFAULT_NANOTRACK_DIR, DEFAULT_OUT, DEFAULT_PSR_THRESHOLD,
                        DEFAULT_SCALE_MARGIN, DEFAULT_SCALE_STEP, MARGIN_PREFIX, MARGIN_SWEEP,
                        DEFAULT_RTL_FRAMES, DEFAULT_RTL_SEQUENCES, HOLD_SWEEP, PSR_SWEEP,
                        RTL_NAME, RTL_REFERENCE)
@@ -59,6 +60,10 @@ def build_parser():
                     help=f"synthetic sequences (default: the whole suite); known: "
                          f"{', '.join(synthetic_names())}")
     ap.add_argument("--no-synthetic", action="store_true", help="no synthetic sequences")
+    ap.add_argument("--synthetic-big", nargs="*", default=None, metavar="NAME",
+                    help=f"suite scenes also run with targets of {BIG_TARGET_SIZE} px (group "
+                         f"synthetic-big, names NAME-big; default on full runs: "
+                         f"{' '.join(BIG_SUITE)}; no values: none)")
     ap.add_argument("--trackers", nargs="+", default=None, metavar="NAME",
                     help=f"trackers (default: {' '.join(default)}); known: "
                          f"{', '.join(TRACKERS)}; {RTL_NAME} runs on the RTL check "
@@ -194,6 +199,16 @@ def _build_specs(ap, a, frames, width, height):
             except (TypeError, ValueError) as e:
                 ap.error(str(e))
             specs.append(SourceSpec(unique(cfg.name), "synthetic", config=cfg))
+    # the big-target group: by default on full runs of the whole suite
+    big = a.synthetic_big if a.synthetic_big is not None else (
+        () if a.quick or a.synthetic or a.no_synthetic else BIG_SUITE)
+    for nm in big:
+        try:
+            cfg = synthetic_config(nm, frames, width, height, a.seed_offset)
+            cfg = dataclasses.replace(cfg, name=f"{nm}-big", target_size=BIG_TARGET_SIZE)
+        except (TypeError, ValueError) as e:
+            ap.error(f"--synthetic-big {nm}: {e}")
+        specs.append(SourceSpec(unique(cfg.name), "synthetic", config=cfg, big=True))
     otb = [pathlib.Path(p) for p in find_sequences(a.sequences)]
     for p in otb:
         specs.append(SourceSpec(unique(p.name), "otb", path=str(p), max_frames=frames))

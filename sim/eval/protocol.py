@@ -122,8 +122,12 @@ DEFAULT_RTL_SEQUENCES = ("Car4[:40]", "reef_haze[:8]", "Drone1[:40]")
 #: Frames of an ``--rtl-sequences`` entry given without ``[:N]``.
 DEFAULT_RTL_FRAMES = 40
 
-GROUPS = ("synthetic", "real", "real-uw")
+GROUPS = ("synthetic", "synthetic-big", "real", "real-uw")
 GROUP_TITLES = {"synthetic": "synthetic underwater 4K suite", "real": "real (OTB)",
-                "real-uw": "real, underwater-ized"}
+                "synthetic-big": "synthetic 4K, big targets", "real-uw": "real, underwater-ized"}
+#: The big-target group: these suite scenes again with ``target_size`` set
+#: to BIG_TARGET_SIZE (boxes of about 240 x 135 px at 4K), named ``<scene>-big``.
+BIG_SUITE = ("reef_haze", "kelp_occlusion", "school_distractors", "shaky_cam")
+BIG_TARGET_SIZE = 220
 
 

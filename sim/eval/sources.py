@@ -78,6 +78,8 @@ class SourceSpec:
         cut from the whole sequence, so its frames are the same).
     uw_strength, uw_water, uw_seed
         The underwater-ize transform of ``otb-uw`` (seed None: from the name).
+    big : bool
+        A synthetic sequence of the big-target group (``synthetic-big``).
     """
     name: str
     kind: str
@@ -87,10 +89,13 @@ class SourceSpec:
     uw_strength: float = 1.0
     uw_water: str = "green"
     uw_seed: int = None
+    big: bool = False
 
     @property
     def group(self):
-        """The results group: ``synthetic``, ``real`` or ``real-uw``."""
+        """The results group: ``synthetic`` (``synthetic-big``), ``real`` or ``real-uw``."""
+        if self.kind == "synthetic" and self.big:
+            return "synthetic-big"
         return {"synthetic": "synthetic", "otb": "real", "otb-uw": "real-uw"}[self.kind]
 
     def describe(self):
@@ -98,6 +103,8 @@ class SourceSpec:
         if self.kind == "synthetic":
             c = self.config
             d = dict(kind=self.kind, scene=c.as_dict())
+            if self.big:
+                d["big"] = True
             if self.max_frames:
                 d["max_frames"] = self.max_frames
             return d
@@ -184,7 +191,8 @@ def spec_from_meta(name, meta):
     kind = src.get("kind")
     if kind == "synthetic":
         cfg = SceneConfig(**src["scene"])
-        return SourceSpec(name, "synthetic", config=cfg, max_frames=src.get("max_frames"))
+        return SourceSpec(name, "synthetic", config=cfg, max_frames=src.get("max_frames"),
+                          big=bool(src.get("big")))
     if kind == "otb":
         return SourceSpec(name, "otb", path=src["path"], max_frames=src.get("max_frames"))
     if kind == "otb-uw":
