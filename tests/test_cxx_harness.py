@@ -262,3 +262,15 @@ def test_tracker_refuses_a_frame_larger_than_the_build(lib):
                                                                        r"larger than the 4096"):
         t.init(np.zeros((2160, 4200, 3), np.uint8), (100, 100, 40, 40))
     assert t.bench is None       # nothing was started
+
+
+@pytest.mark.parametrize("kw, bad", [(dict(psr_threshold=-1.0), "psr_threshold"),
+                                     (dict(coast_threshold="8"), "coast_threshold"),
+                                     (dict(scale_step=256), "scale_step"),
+                                     (dict(scale_step=2.0), "scale_step"),
+                                     (dict(scale_margin=-0.5), "scale_margin")])
+def test_rtl_trackers_refuse_bad_settings_in_one_line(kw, bad):
+    from sim.cosim.rtl_run import RtlTracker
+    for cls in (CxxTracker, RtlTracker):
+        msg = _one_line_error(ValueError, lambda: cls(**kw))
+        assert msg.startswith(f"{bad}="), (cls.__name__, msg)

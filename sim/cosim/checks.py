@@ -10,7 +10,7 @@ from rtl.spec.regmap import by_name
 from sw_ps import regs
 
 __all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches", "step_matches", "rtl_box_size",
-           "step_record"]
+           "step_record", "tracker_settings"]
 
 #: Box line thickness the PS sets (pixels).
 BOX_THICKNESS = 2
@@ -42,6 +42,19 @@ def step_record(k, res, r):
                 model_decim=r.k, size=list(res.size), model_size=list(r.size), z=res.z,
                 model_z=r.z, peak=res.peak, model_peak=r.peak, psr=res.psr, model_psr=r.psr,
                 cycles=res.cycles, flags=res.flags, match=step_matches(res, r))
+
+
+def tracker_settings(psr_threshold, coast_threshold, scale_step, scale_margin):
+    """The settings of an RTL tracker (``CxxTracker``, ``RtlTracker``),
+    checked: ``(psr_threshold, coast_threshold, scale_step, scale_margin)``
+    as floats and an int, or ``ValueError`` naming the bad one."""
+    for name, v in (("psr_threshold", psr_threshold), ("coast_threshold", coast_threshold),
+                    ("scale_margin", scale_margin)):
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or v < 0:
+            raise ValueError(f"{name}={v!r} must be a number >= 0")
+    if not isinstance(scale_step, int) or isinstance(scale_step, bool) or not 0 <= scale_step < 256:
+        raise ValueError(f"scale_step={scale_step!r} must be an int in 0..255")
+    return float(psr_threshold), float(coast_threshold), scale_step, float(scale_margin)
 
 
 def rtl_box_size(size_q, scale_step, size):

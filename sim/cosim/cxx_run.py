@@ -24,7 +24,7 @@ from rtl.spec import layout
 from rtl.spec.params import FixedParams
 from rtl.stream.box_model import draw_box, drawn_side
 from sim.cosim.checks import (BOX_RGB, BOX_THICKNESS, box_for, h_mismatches, rtl_box_size,
-                              step_record)
+                              step_record, tracker_settings)
 from sim.cosim.cxx_sim import TIMEOUT, CxxSim
 from sim.cosim.rtl_run import RtlStep, check_frame_size
 from sw_ps import driver, regs
@@ -385,15 +385,9 @@ class CxxTracker:
                  scale_margin=0.0, library=None):
         if params is not None and params != FixedParams():
             raise ValueError("CxxTracker runs the default FixedParams (the emitted design)")
-        for name, v in (("psr_threshold", psr_threshold), ("coast_threshold", coast_threshold),
-                        ("scale_margin", scale_margin)):
-            if not isinstance(v, (int, float)) or v < 0:
-                raise ValueError(f"{name}={v!r} must be a number >= 0")
-        if not isinstance(scale_step, int) or isinstance(scale_step, bool) or not 0 <= scale_step < 256:
-            raise ValueError(f"scale_step={scale_step!r} must be an int in 0..255")
-        self.psr_threshold = float(psr_threshold)
-        self.coast_threshold = float(coast_threshold)
-        self.scale_step, self.scale_margin = scale_step, float(scale_margin)
+        (self.psr_threshold, self.coast_threshold, self.scale_step,
+         self.scale_margin) = tracker_settings(psr_threshold, coast_threshold, scale_step,
+                                               scale_margin)
         self.library = library
         self.bench = None
         self.last = None

@@ -16,7 +16,7 @@ from rtl.flow.simulators import BUILD, build_dir_for, run_cocotb
 from rtl.spec import timing
 from rtl.spec.params import BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH
 from sw_ps.ops import FrameResult
-from sim.cosim.checks import rtl_box_size
+from sim.cosim.checks import rtl_box_size, tracker_settings
 
 __all__ = ["run_system", "run_rtl", "RtlTracker", "RtlStep", "HDL", "check_frame_size"]
 
@@ -149,16 +149,9 @@ class RtlTracker:
         from rtl.spec.params import FixedParams
         if params is not None and params != FixedParams():
             raise ValueError("RtlTracker runs the default FixedParams (the emitted design)")
-        for name, v in (("psr_threshold", psr_threshold), ("coast_threshold", coast_threshold)):
-            if not isinstance(v, (int, float)) or v < 0:
-                raise ValueError(f"{name}={v!r} must be a number >= 0")
-        if not isinstance(scale_step, int) or isinstance(scale_step, bool) or not 0 <= scale_step < 256:
-            raise ValueError(f"scale_step={scale_step!r} must be an int in 0..255")
-        if not isinstance(scale_margin, (int, float)) or scale_margin < 0:
-            raise ValueError(f"scale_margin={scale_margin!r} must be a number >= 0")
-        self.psr_threshold = float(psr_threshold)
-        self.coast_threshold = float(coast_threshold)
-        self.scale_step, self.scale_margin = scale_step, float(scale_margin)
+        (self.psr_threshold, self.coast_threshold, self.scale_step,
+         self.scale_margin) = tracker_settings(psr_threshold, coast_threshold, scale_step,
+                                               scale_margin)
         self.simulator = simulator
         self.timeout_s = timeout_s
         self.proc = None
