@@ -5,6 +5,24 @@ import pytest
 from amaranth.sim import Simulator
 
 
+def stream_source(port, items, *, rng=None, idle=0.0, taken=None):
+    """A testbench that pushes ``items`` into the stream ``port`` in order,
+    with an idle clock before an item while ``rng.random() < idle`` (no draw
+    when ``idle`` is 0), calling ``taken()`` after each handshake."""
+    async def src(ctx):
+        for it in items:
+            while rng is not None and idle and rng.random() < idle:
+                ctx.set(port.valid, 0)
+                await ctx.tick()
+            ctx.set(port.valid, 1)
+            ctx.set(port.payload, it)
+            await ctx.tick().until(port.ready)
+            if taken is not None:
+                taken()
+        ctx.set(port.valid, 0)
+    return src
+
+
 def simulate_stream(dut, items, *, rng=None, idle=0.0, stall=0.0,
                     fields=("re", "im", "first", "last", "inverse"), n_out=None, extra=(),
                     after=None, max_cycles=None):
@@ -25,17 +43,6 @@ def simulate_stream(dut, items, *, rng=None, idle=0.0, stall=0.0,
             await ctx.tick()
             cyc[0] += 1
 
-    async def src(ctx):
-        for it in items:
-            while rng is not None and idle and rng.random() < idle:
-                ctx.set(dut.i.valid, 0)
-                await ctx.tick()
-            ctx.set(dut.i.valid, 1)
-            ctx.set(dut.i.payload, it)
-            await ctx.tick().until(dut.i.ready)
-            t_in.append(cyc[0] - 1)
-        ctx.set(dut.i.valid, 0)
-
     async def snk(ctx):
         while len(out) < n_out:
             assert cyc[0] < limit, f"only {len(out)} of {n_out} outputs after {limit} clocks"
@@ -52,7 +59,8 @@ def simulate_stream(dut, items, *, rng=None, idle=0.0, stall=0.0,
     sim = Simulator(dut)
     sim.add_clock(1e-8)
     sim.add_process(clock)
-    sim.add_testbench(src)
+    sim.add_testbench(stream_source(dut.i, items, rng=rng, idle=idle,
+                                    taken=lambda: t_in.append(cyc[0] - 1)))
     sim.add_testbench(snk)
     for b in extra:
         sim.add_testbench(b)

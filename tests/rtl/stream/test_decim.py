@@ -14,6 +14,7 @@ from amaranth.sim import Simulator
 
 from rtl.stream.decim import CellAccumulator, lane_sums
 from rtl.stream.widthconv import PixelSerializer, lane_widths, pack_lanes
+from tests.rtl.conftest import stream_source
 
 W, H, GB, DMAX = 8, 8, 8, 4
 
@@ -193,17 +194,6 @@ def test_accumulator_after_converter(idle, stall, rng):
     got, trace = [], []
     state = {"fed": 0, "cycle": 0}
 
-    async def src(ctx):
-        for e in entries:
-            while prng.random() < idle:
-                ctx.set(dut.i.valid, 0)
-                await ctx.tick()
-            ctx.set(dut.i.valid, 1)
-            ctx.set(dut.i.payload, dict(e, grey=pack_lanes(e["grey"], lane_widths(4, GB, DMAX))))
-            await ctx.tick().until(dut.i.ready)
-            state["fed"] += 1
-        ctx.set(dut.i.valid, 0)
-
     async def snk(ctx):
         quiet = 0
         while quiet < 60:
@@ -221,7 +211,10 @@ def test_accumulator_after_converter(idle, stall, rng):
 
     sim = Simulator(dut)
     sim.add_clock(1e-8)
-    sim.add_testbench(src)
+    widths = lane_widths(4, GB, DMAX)
+    sim.add_testbench(stream_source(
+        dut.i, [dict(e, grey=pack_lanes(e["grey"], widths)) for e in entries], rng=prng,
+        idle=idle, taken=lambda: state.update(fed=state["fed"] + 1)))
     sim.add_testbench(snk)
     sim.run()
     pixels, aborts = serializer_ref(entries)

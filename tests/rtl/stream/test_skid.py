@@ -7,22 +7,13 @@ import pytest
 from amaranth.sim import Simulator
 
 from rtl.stream.skid import SkidBuffer
+from tests.rtl.conftest import stream_source
 
 
 def run(items, prng, idle, stall):
     dut = SkidBuffer(16)
     got, stamps = [], []
     cyc = [0]
-
-    async def src(ctx):
-        for it in items:
-            while prng.random() < idle:
-                ctx.set(dut.i.valid, 0)
-                await ctx.tick()
-            ctx.set(dut.i.valid, 1)
-            ctx.set(dut.i.payload, it)
-            await ctx.tick().until(dut.i.ready)
-        ctx.set(dut.i.valid, 0)
 
     async def snk(ctx):
         while len(got) < len(items):
@@ -37,7 +28,7 @@ def run(items, prng, idle, stall):
 
     sim = Simulator(dut)
     sim.add_clock(1e-8)
-    sim.add_testbench(src)
+    sim.add_testbench(stream_source(dut.i, items, rng=prng, idle=idle))
     sim.add_testbench(snk)
     sim.run()
     return got, stamps

@@ -9,6 +9,7 @@ import pytest
 from amaranth.sim import Simulator
 
 from rtl.stream.widthconv import PixelSerializer, lane_widths, pack_lanes
+from tests.rtl.conftest import stream_source
 
 W, H = 8, 16
 #: The line information of an entry at k = 0.
@@ -63,17 +64,6 @@ def run(entries, prng=None, idle=0.0, stall=0.0, max_cycles=20000, decim_max=0, 
     got, stamps, pulses = [], [], {"done": 0, "abort": 0}
     state = {"cycle": 0, "fed": 0}
 
-    async def src(ctx):
-        for e in entries:
-            while prng is not None and prng.random() < idle:
-                ctx.set(dut.i.valid, 0)
-                await ctx.tick()
-            ctx.set(dut.i.valid, 1)
-            ctx.set(dut.i.payload, dict(e, grey=pack_lanes(e["grey"], widths)))
-            await ctx.tick().until(dut.i.ready)
-            state["fed"] += 1
-        ctx.set(dut.i.valid, 0)
-
     async def snk(ctx):
         quiet = 0
         while quiet < 40:
@@ -94,7 +84,9 @@ def run(entries, prng=None, idle=0.0, stall=0.0, max_cycles=20000, decim_max=0, 
 
     sim = Simulator(dut)
     sim.add_clock(1e-8)
-    sim.add_testbench(src)
+    sim.add_testbench(stream_source(
+        dut.i, [dict(e, grey=pack_lanes(e["grey"], widths)) for e in entries], rng=prng,
+        idle=idle, taken=lambda: state.update(fed=state["fed"] + 1)))
     sim.add_testbench(snk)
     sim.run()
     return [tuple(int(x) for x in g[:6]) + (tuple(int(x) for x in g[6]),) for g in got], \
