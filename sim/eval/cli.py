@@ -98,19 +98,13 @@ def build_parser():
     ap.add_argument("--scale-margin", type=float, default=DEFAULT_SCALE_MARGIN,
                     help=f"PSR a scale must gain over the current one (SCALE.margin; default "
                          f"{DEFAULT_SCALE_MARGIN:g})")
-    ap.add_argument("--margin-sweep", type=float, nargs="*", default=None, metavar="M",
-                    help=f"also run mosse4k-hw at these scale margins (default on full runs: "
-                         f"{' '.join(f'{t:g}' for t in MARGIN_SWEEP)}; no values: none)")
-    ap.add_argument("--coast-sweep", type=float, nargs="*", default=None, metavar="T",
-                    help=f"also run mosse4k-hw at these coast thresholds (default on full runs: "
-                         f"{' '.join(f'{t:g}' for t in COAST_SWEEP)}; no values: none)")
-    ap.add_argument("--psr-sweep", type=float, nargs="*", default=None, metavar="T",
-                    help=f"also run mosse4k-hw at these thresholds (default on full runs: "
-                         f"{' '.join(f'{t:g}' for t in PSR_SWEEP)}; no values: none)")
-    ap.add_argument("--psr-hold", type=float, nargs="*", default=None, metavar="T",
-                    help=f"what-if runs of mosse4k-hw that also hold the position on gated "
-                         f"frames (default on full runs: "
-                         f"{' '.join(f'{t:g}' for t in HOLD_SWEEP)}; no values: none)")
+    _sweep_option(ap, "--margin-sweep", "M", "also run mosse4k-hw at these scale margins",
+                  MARGIN_SWEEP)
+    _sweep_option(ap, "--coast-sweep", "T", "also run mosse4k-hw at these coast thresholds",
+                  COAST_SWEEP)
+    _sweep_option(ap, "--psr-sweep", "T", "also run mosse4k-hw at these thresholds", PSR_SWEEP)
+    _sweep_option(ap, "--psr-hold", "T", "what-if runs of mosse4k-hw that also hold the "
+                  "position on gated frames", HOLD_SWEEP)
     ap.add_argument("--scale", type=_parse_scale, action="append", default=[],
                     metavar="NAME=F", help="run tracker NAME on frames downscaled by F per axis")
     ap.add_argument("--rtl-sequences", nargs="*", default=None, metavar="SEQ[:N]",
@@ -224,10 +218,35 @@ def _build_specs(ap, a, frames, width, height):
     return specs, otb
 
 
+def _sweep_option(ap, flag, metavar, what, full_run):
+    """A sweep's option: values, none, or (absent) ``full_run`` on full runs."""
+    ap.add_argument(flag, type=float, nargs="*", default=None, metavar=metavar,
+                    help=f"{what} (default on full runs: "
+                         f"{' '.join(f'{t:g}' for t in full_run)}; no values: none)")
+
+
+def _swept(a, given, full_run):
+    """A sweep's values: those given, else ``full_run`` unless ``--quick``."""
+    return given if given is not None else (() if a.quick else full_run)
+
+
+def _variant_rows(a, trackers):
+    """The coast and margin sweep rows (``mosse4k-hw@coast=T``,
+    ``mosse4k-hw@margin=M``) not already in ``trackers``, the chosen values
+    being ``mosse4k-hw`` itself."""
+    rows = []
+    for given, full_run, chosen, name in (
+            (a.coast_sweep, COAST_SWEEP, a.coast_threshold, coast_name),
+            (a.margin_sweep, MARGIN_SWEEP, a.scale_margin, margin_name)):
+        rows += [name(t) for t in _swept(a, given, full_run)
+                 if t != chosen and name(t) not in trackers + rows]
+    return rows
+
+
 def _sweep(ap, a, trackers):
     """The extra ``(threshold, hold)`` runs of the PSR sweep."""
-    thresholds = a.psr_sweep if a.psr_sweep is not None else (() if a.quick else PSR_SWEEP)
-    holds = a.psr_hold if a.psr_hold is not None else (() if a.quick else HOLD_SWEEP)
+    thresholds = _swept(a, a.psr_sweep, PSR_SWEEP)
+    holds = _swept(a, a.psr_hold, HOLD_SWEEP)
     if any(t < 0 for t in list(thresholds) + list(holds)):
         ap.error("--psr-sweep/--psr-hold thresholds must be >= 0")
     # The registered trackers already are the sweep's 0 and chosen rows.
@@ -286,12 +305,7 @@ def main(argv=None):
         if width is None and height is None:
             width, height = 1280, 720
     sweep = _sweep(ap, a, trackers)
-    coast = a.coast_sweep if a.coast_sweep is not None else (() if a.quick else COAST_SWEEP)
-    trackers += [coast_name(t) for t in coast
-                 if t != a.coast_threshold and coast_name(t) not in trackers]
-    margins = a.margin_sweep if a.margin_sweep is not None else (() if a.quick else MARGIN_SWEEP)
-    trackers += [margin_name(t) for t in margins
-                 if t != a.scale_margin and margin_name(t) not in trackers]
+    trackers += _variant_rows(a, trackers)
     specs, otb = _build_specs(ap, a, frames, width, height)
     jobs = min(a.jobs, len(specs))
     cpu = os.cpu_count() or 1

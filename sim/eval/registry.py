@@ -299,7 +299,7 @@ def build_tracker(name, opts=None):
         The tracker cannot be built here.
     """
     opts = opts or EvalOptions()
-    if name.startswith((COAST_PREFIX, MARGIN_PREFIX)):
+    if name.startswith(tuple(VARIANTS)):
         return spec_of(name).build(name, opts)
     if name.startswith(SWEEP_PREFIX):
         t, hold = _parse_sweep_name(name)
@@ -309,25 +309,29 @@ def build_tracker(name, opts=None):
     return TRACKERS[name].build(name, opts)
 
 
+#: The one-register sweeps of ``mosse4k-hw``: name prefix -> (what the
+#: number is, the register it sets, the ``_build_fixed`` argument, the sweep).
+VARIANTS = {
+    COAST_PREFIX: ("coast threshold", "COAST_THRESHOLD", "coast", "coast sweep"),
+    MARGIN_PREFIX: ("scale margin", "SCALE.margin", "margin", "margin sweep"),
+}
+
+
 def spec_of(name):
-    """The :class:`TrackerSpec` of a registered name, or of a coast sweep
-    run ``mosse4k-hw@coast=T`` (``KeyError`` otherwise)."""
-    if name.startswith(COAST_PREFIX):
-        t = _parse_coast_name(name)
-        return TrackerSpec(name, "ours", f"bit-exact model, COAST_THRESHOLD {t:g} (coast sweep)",
-                           lambda n, o: _build_fixed(n, o, o.psr_threshold, coast=t),
-                           hardware=True, default=False)
-    if name.startswith(MARGIN_PREFIX):
-        t = _parse_variant(name, MARGIN_PREFIX, "scale margin")
-        return TrackerSpec(name, "ours", f"bit-exact model, SCALE.margin {t:g} (margin sweep)",
-                           lambda n, o: _build_fixed(n, o, o.psr_threshold, margin=t),
-                           hardware=True, default=False)
+    """The :class:`TrackerSpec` of a registered name, or of a sweep run
+    ``mosse4k-hw@coast=T`` / ``mosse4k-hw@margin=M`` (``KeyError`` otherwise)."""
+    for prefix, (what, register, arg, sweep) in VARIANTS.items():
+        if name.startswith(prefix):
+            t = _parse_variant(name, prefix, what)
+            return TrackerSpec(name, "ours", f"bit-exact model, {register} {t:g} ({sweep})",
+                               lambda n, o: _build_fixed(n, o, o.psr_threshold, **{arg: t}),
+                               hardware=True, default=False)
     return TRACKERS[name]
 
 
 def check_tracker(name, opts):
     """None if ``name`` can run here, else the reason (a string)."""
-    if name.startswith((SWEEP_PREFIX, COAST_PREFIX, MARGIN_PREFIX)):
+    if name.startswith((SWEEP_PREFIX, *VARIANTS)):
         return None
     try:
         TRACKERS[name].check(opts)
@@ -349,11 +353,6 @@ def coast_name(threshold):
 def margin_name(margin):
     """The tracker name of a margin sweep run: ``mosse4k-hw@margin=M``."""
     return f"{MARGIN_PREFIX}{margin:g}"
-
-
-def _parse_coast_name(name):
-    """``mosse4k-hw@coast=T`` -> ``T`` (a clear error for a bad number)."""
-    return _parse_variant(name, COAST_PREFIX, "coast threshold")
 
 
 def _parse_variant(name, prefix, what):
