@@ -50,6 +50,7 @@ from .spec.regmap import (COAST_RATE_WIDTH, DECIM_WIDTH, SCALE_LIMIT_WIDTH, SCAL
                           SCALE_MARGIN_WIDTH, SCALE_STEP_FRAC, SCALE_STEP_WIDTH, SIZE_FRAC,
                           SIZE_WIDTH, VELOCITY_WIDTH, by_name)
 from .spec.params import BOX_SIZE_WIDTH
+from .scale_model import one as scale_one
 from .seqmul import SeqMultiplier
 from .stream import widthconv
 from .patch_store import PatchStore
@@ -131,7 +132,7 @@ class TrackerCore(wiring.Component):
             "peak": Out(signed(p.fft_width)), "psr": Out(p.psr_width), "cycles": Out(32),
             "size_w": Out(SIZE_WIDTH, init=by_name("BOX_SIZE").field("w").reset << SIZE_FRAC),
             "size_h": Out(SIZE_WIDTH, init=by_name("BOX_SIZE").field("h").reset << SIZE_FRAC),
-            "scale_z": Out(p.scale_frac + 2, init=1 << p.scale_frac), "scale_n": Out(signed(8)),
+            "scale_z": Out(p.scale_frac + 2, init=scale_one(p)), "scale_n": Out(signed(8)),
             "ev_frame_done": Out(1), "ev_patch_done": Out(1), "ev_h_done": Out(1),
             "ev_fft_overflow": Out(1), "ev_cmul_overflow": Out(1), "ev_coef_saturated": Out(1),
             "ev_div_by_zero": Out(1), "ev_pre_overflow": Out(1), "ev_overrun": Out(1),
@@ -252,7 +253,7 @@ class TrackerCore(wiring.Component):
         # (rtl/stream/decim_model.py): centres are the cells of the
         # full-resolution positions, the frame has fw >> k whole cells; a
         # window is read at the scale z (rtl/scale_model.py)
-        one = 1 << p.scale_frac
+        one = scale_one(p)
 
         def start_reader(cx, cy, z, patch=0):
             m.d.comb += [rd.start.eq(1), rd.cx.eq(cx >> cap_k), rd.cy.eq(cy >> cap_k),
@@ -442,7 +443,7 @@ class TrackerCore(wiring.Component):
         """
         p = self.params
         pk = self.peakunit
-        one = 1 << p.scale_frac
+        one = scale_one(p)
         zw = len(self.scale_z)
         r = {"start": Signal(name="sc_start"), "pass_done": Signal(name="sc_pass_done"),
              "next_valid": Signal(name="sc_next_valid"), "next_z": Signal(zw, name="sc_next_z"),
@@ -526,7 +527,7 @@ class TrackerCore(wiring.Component):
     def _renormalise(self, m, z, k, pos_k):
         """The scale back into (ONE/2, ONE] by the sampling step
         (:func:`rtl.scale_model.renormalise`)."""
-        one = 1 << self.params.scale_frac
+        one = scale_one(self.params)
         with m.If((z > one) & (k < self.params.decim_max)):
             m.d.sync += [self.scale_z.eq(z >> 1), pos_k.eq(k + 1)]
         with m.Elif((z < (one >> 1)) & (k > 0)):
@@ -564,7 +565,7 @@ class TrackerCore(wiring.Component):
             m.d.sync += [pos_x.eq(self.init_x), pos_y.eq(self.init_y), init_pending.eq(0),
                          self.vel_x.eq(0), self.vel_y.eq(0),
                          pos_k.eq(Mux(self.init_k > dmax, dmax, self.init_k)),
-                         self.scale_z.eq(1 << self.params.scale_frac), self.scale_n.eq(0),
+                         self.scale_z.eq(scale_one(self.params)), self.scale_n.eq(0),
                          self.size_w.eq(self.box_w << SIZE_FRAC),
                          self.size_h.eq(self.box_h << SIZE_FRAC)]
         # with the scale search off SIZE is BOX_SIZE

@@ -48,10 +48,11 @@ it may shrink to ``ONE/4`` (targets below 16 px, upsampled).
 
 import numpy as np
 
-from .spec.regmap import SCALE_MARGIN_FRAC, SCALE_STEP_FRAC, SIZE_WIDTH
+from .spec.regmap import SCALE_MARGIN_FRAC, SCALE_STEP_FRAC, SIZE_FRAC, SIZE_WIDTH
 
-__all__ = ["one", "axis", "bilinear", "scaled_window", "big_bounds", "step_product",
+__all__ = ["one", "axis", "bilinear", "scaled_window", "corners", "big_bounds", "step_product",
            "candidates", "allowed", "scaled_coordinate", "renormalise", "choose", "size_after",
+           "reported_size",
            "SCALE_MARGIN_FRAC"]
 
 
@@ -96,17 +97,19 @@ def scaled_window(cells, cx, cy, z, w, h, bounds, params):
     lx, hx, ly, hy = bounds
     xa, xb, fx = axis(cx, z, w, lx, hx, params)
     ya, yb, fy = axis(cy, z, h, ly, hy, params)
+    return bilinear(*corners(cells, xa, xb, ya, yb), fx[None, :], fy[:, None], params)
+
+
+def corners(cells, xa, xb, ya, yb):
+    """The four corners ``(A, B, C, D)`` (each ``len(ya) x len(xa)``) of the
+    samples whose columns are ``xa``/``xb`` and rows ``ya``/``yb``, from one
+    read ``cells(ys, xs)`` of the outer grid of the cells they need."""
     xs = np.unique(np.concatenate([xa, xb]))
     ys = np.unique(np.concatenate([ya, yb]))
-    grid = np.asarray(cells(ys, xs), dtype=np.int64)
-    ix = {int(v): n for n, v in enumerate(xs)}
-    iy = {int(v): n for n, v in enumerate(ys)}
-    ia = np.array([ix[int(v)] for v in xa])
-    ib = np.array([ix[int(v)] for v in xb])
-    ja = np.array([iy[int(v)] for v in ya])[:, None]
-    jb = np.array([iy[int(v)] for v in yb])[:, None]
-    return bilinear(grid[ja, ia], grid[ja, ib], grid[jb, ia], grid[jb, ib],
-                    fx[None, :], fy[:, None], params)
+    grid = np.asarray(cells(ys, xs))
+    ia, ib = np.searchsorted(xs, xa), np.searchsorted(xs, xb)
+    ja, jb = np.searchsorted(ys, ya)[:, None], np.searchsorted(ys, yb)[:, None]
+    return grid[ja, ia], grid[ja, ib], grid[jb, ia], grid[jb, ib]
 
 
 def big_bounds(cap_cx, cap_cy, fcw, fch, params):
@@ -144,8 +147,9 @@ def allowed(direction, zc, n, k, limit, params):
 def choose(psrs, margin_q):
     """Index of the winner among ``psrs = [centre, down, up]`` (None for a
     candidate not tried): a candidate beats the centre with ``psr > centre +
-    margin``, the up one beats the down one with a larger PSR."""
-    best, bar = 0, int(psrs[0]) + int(margin_q)
+    margin``, the up one beats the down one with a larger PSR. Integers
+    (the PL's PSR words) or floats (the float reference's PSR) alike."""
+    best, bar = 0, psrs[0] + margin_q
     for i in (1, 2):
         if psrs[i] is not None and psrs[i] > bar:
             best, bar = i, psrs[i]
@@ -178,3 +182,12 @@ def size_after(size_q, direction, step):
     in ``direction`` (-1, 0, +1), saturated to the SIZE field."""
     top = (1 << SIZE_WIDTH) - 1
     return tuple(max(0, min(top, int(v) + direction * step_product(v, step))) for v in size_q)
+
+
+def reported_size(size_q, step, size):
+    """The box size a tracker reports: ``SIZE`` (``size_q``, Q.SIZE_FRAC
+    pixels) with the scale search on (``step != 0``), else the initial
+    box's ``size``."""
+    if not step:
+        return size
+    return tuple(v / (1 << SIZE_FRAC) for v in size_q)

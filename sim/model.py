@@ -446,6 +446,4 @@ class FixedTracker:
     def box_now(self):
         """The box size the tracker reports: SIZE with the scale search on,
         else the initial box's."""
-        if not self.scale_step:
-            return self.size
-        return tuple(v / (1 << SIZE_FRAC) for v in self.size_q)
+        return sm.reported_size(self.size_q, self.scale_step, self.size)

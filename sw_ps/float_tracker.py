@@ -22,8 +22,8 @@ import numpy as np
 from rtl.spec.params import FixedParams
 from rtl.stream.grey_model import check_weights, grey_exact, grey_model, grey_units
 from rtl.position_model import fit_decim
-from rtl.scale_model import big_bounds
-from rtl.stream.decim_model import cell_pixel_index, check_decim
+from rtl.scale_model import allowed, big_bounds, choose, corners, one
+from rtl.stream.decim_model import cell_pixel_index, cell_pixels, check_decim
 from rtl.stream.window_model import clamp_position, extract_window
 from sw_ps.frames import box_at, box_centre, check_box, check_frame
 from .float_ref import (fft_scaled, filter_from_ab, gauss_spectrum, preprocess_float,
@@ -143,17 +143,14 @@ class FloatTracker:
             x0 = np.floor(u)
             return (np.clip(x0, lo, hi).astype(int), np.clip(x0 + 1, lo, hi).astype(int),
                     u - x0)
+        def cells(ys, xs):
+            fy, fx = cell_pixels(ys, xs, k)
+            return self._grey(frame[fy][:, fx]).reshape(len(ys), s, len(xs), s).mean(axis=(1, 3))
         xa, xb, fx = axis(cx, p.win_w, lx, hx)
         ya, yb, fy = axis(cy, p.win_h, ly, hy)
-        xs = np.unique(np.concatenate([xa, xb]))
-        ys = np.unique(np.concatenate([ya, yb]))
-        fyy = (ys[:, None] * s + np.arange(s)).ravel()
-        fxx = (xs[:, None] * s + np.arange(s)).ravel()
-        g = self._grey(frame[fyy][:, fxx]).reshape(len(ys), s, len(xs), s).mean(axis=(1, 3))
-        ia, ib = np.searchsorted(xs, xa), np.searchsorted(xs, xb)
-        ja, jb = np.searchsorted(ys, ya)[:, None], np.searchsorted(ys, yb)[:, None]
-        top = g[ja, ia] * (1 - fx) + g[ja, ib] * fx
-        bot = g[jb, ia] * (1 - fx) + g[jb, ib] * fx
+        a, b, c, d = corners(cells, xa, xb, ya, yb)
+        top = a * (1 - fx) + b * fx
+        bot = c * (1 - fx) + d * fx
         return top * (1 - fy[:, None]) + bot * fy[:, None]
 
     def _new_coordinate(self, c, d, r_prev, r_peak, r_next, z=1.0):
@@ -208,14 +205,10 @@ class FloatTracker:
         if self.scale_step:
             for i, d in ((1, -1), (2, 1)):
                 zc = o * (1 + d * self.scale_factor)
-                ok = abs(self.n + d) <= self.scale_limit and (
-                    (k < p.decim_max or zc <= 1.0) if d > 0 else (k > 0 or zc >= 0.25))
-                if ok:
+                # the PL's range rule, with z in cells (one(p) is one cell)
+                if allowed(d, zc * one(p), self.n, k, self.scale_limit, p):
                     passes[i], zs[i] = self._pass(frame, cx, cy, zc), zc
-        won, bar = 0, passes[0][4] + self.scale_margin
-        for i in (1, 2):
-            if passes[i] is not None and passes[i][4] > bar:
-                won, bar = i, passes[i][4]
+        won = choose([q[4] if q else None for q in passes], self.scale_margin)
         return won, passes[won], zs[won], (0, -1, 1)[won]
 
     def step(self, frame):

@@ -28,7 +28,7 @@ from .grey_model import grey_model
 from .window_model import extract_window, window_index
 
 __all__ = ["decimate", "decimated_size", "cell_of", "decimated_window", "check_decim",
-           "window_cells", "cell_pixel_index", "cell_grid"]
+           "window_cells", "cell_pixel_index", "cell_grid", "cell_pixels"]
 
 
 def check_decim(k, decim_max):
@@ -112,7 +112,15 @@ def cell_pixel_index(cx, cy, k, w, h, fw, fh):
     dw, dh = decimated_size(fw, fh, k)
     if dw == 0 or dh == 0:
         raise ValueError(f"a {fw}x{fh} frame has no whole {s}x{s} cell")
-    ys, xs = window_index(cell_of(cx, k), cell_of(cy, k), w, h, dw, dh)
+    return cell_pixels(*window_index(cell_of(cx, k), cell_of(cy, k), w, h, dw, dh), k)
+
+
+def cell_pixels(ys, xs, k):
+    """Frame rows and columns ``(fy, fx)`` of the cells at the rows ``ys``
+    and columns ``xs`` (1-D cell indexes) at step ``2**k``: ``2**k`` pixels
+    per cell, cell by cell."""
+    s = 1 << k
+    ys, xs = np.asarray(ys, dtype=np.int64), np.asarray(xs, dtype=np.int64)
     return (ys[:, None] * s + np.arange(s)).ravel(), (xs[:, None] * s + np.arange(s)).ravel()
 
 
@@ -120,12 +128,10 @@ def cell_grid(rgb, ys, xs, k, weights, grey_bits):
     """The cells at the outer grid of cell rows ``ys`` and columns ``xs``
     (1-D arrays of whole cells of the frame), as :func:`window_cells` computes
     them: the grey of only the pixels they hold."""
-    ys, xs = np.asarray(ys, dtype=np.int64), np.asarray(xs, dtype=np.int64)
     if k == 0:
-        return grey_model(rgb[ys][:, xs], weights, grey_bits)
+        return grey_model(rgb[np.asarray(ys)][:, np.asarray(xs)], weights, grey_bits)
     s = 1 << k
-    fy = (ys[:, None] * s + np.arange(s)).ravel()
-    fx = (xs[:, None] * s + np.arange(s)).ravel()
+    fy, fx = cell_pixels(ys, xs, k)
     g = grey_model(rgb[fy][:, fx], weights, grey_bits)
     sums = g.astype(np.int64).reshape(len(ys), s, len(xs), s).sum(axis=(1, 3))
     return ((sums + (s * s >> 1)) >> (2 * k)).astype(g.dtype)

@@ -5,12 +5,15 @@
 No cocotb here, so that the C++ harness runs without it.
 """
 
+import numpy as np
+
 from rtl.spec import layout
+from rtl.stream.box_model import draw_box, drawn_side
 from rtl.spec.regmap import by_name
 from sw_ps import regs
 
-__all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches", "step_matches", "rtl_box_size",
-           "step_record", "tracker_settings"]
+__all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches", "step_matches",
+           "step_record", "tracker_settings", "drawn_box", "video_error"]
 
 #: Box line thickness the PS sets (pixels).
 BOX_THICKNESS = 2
@@ -57,14 +60,23 @@ def tracker_settings(psr_threshold, coast_threshold, scale_step, scale_margin):
     return float(psr_threshold), float(coast_threshold), scale_step, float(scale_margin)
 
 
-def rtl_box_size(size_q, scale_step, size):
-    """The box size an RTL tracker reports: SIZE (``size_q``, Q12.4) with
-    the scale search on, else the initial ``size`` (as
-    :meth:`sim.model.FixedTracker.box_now`)."""
-    from rtl.spec.regmap import SIZE_FRAC
-    if not scale_step:
-        return size
-    return tuple(v / (1 << SIZE_FRAC) for v in size_q)
+def drawn_box(res):
+    """``(x, y, w, h)``: the box the overlay draws after a frame's result
+    (:class:`sw_ps.ops.FrameResult`), the entry of a bench's ``irq_log``."""
+    return (res.cx, res.cy, *map(drawn_side, res.size))
+
+
+def video_error(tb, frames, k, init_box, out):
+    """None if output frame ``k + 1`` (``out``, None if it never came) is
+    input frame ``k`` with the box latched at its start, else what differs."""
+    bx, by, bw, bh = box_for(tb, k + 1, init_box)
+    if out is None:
+        return f"frame {k}: no output frame"
+    want = draw_box(frames[k], bx, by, bw, bh, BOX_THICKNESS, BOX_RGB)
+    if np.array_equal(out, want):
+        return None
+    return (f"frame {k}: output video differs from the input with the box at ({bx}, {by}) in "
+            f"{int(np.any(out != want, axis=2).sum())} pixels")
 
 
 def h_mismatches(got, model, parts):

@@ -22,9 +22,9 @@ import numpy as np
 
 from rtl.spec import layout
 from rtl.spec.params import FixedParams
-from rtl.stream.box_model import draw_box, drawn_side
-from sim.cosim.checks import (BOX_RGB, BOX_THICKNESS, box_for, h_mismatches, rtl_box_size,
-                              step_record, tracker_settings)
+from rtl.scale_model import reported_size
+from sim.cosim.checks import (BOX_THICKNESS, drawn_box, h_mismatches, step_record,
+                              tracker_settings, video_error)
 from sim.cosim.cxx_sim import TIMEOUT, CxxSim
 from sim.cosim.rtl_run import RtlStep, check_frame_size
 from sw_ps import driver, regs
@@ -151,7 +151,7 @@ class CxxBench:
     def read_result(self):
         """The PS's read of a frame's result (after its interrupt)."""
         res = self.runner.run(driver.read_result())
-        self.irq_log.append((self.runner.t_irq, (res.cx, res.cy, *map(drawn_side, res.size))))
+        self.irq_log.append((self.runner.t_irq, drawn_box(res)))
         self._collect()
         return res
 
@@ -207,16 +207,10 @@ def _check_video(bench, frames, init_box):
     latched at the frame's start; returns how many differ."""
     errors = 0
     for k in range(1, len(frames)):
-        out = bench.wait_out(k + 1)
-        bx, by, bw, bh = box_for(bench, k + 1, init_box)
-        want = draw_box(frames[k], bx, by, bw, bh, BOX_THICKNESS, BOX_RGB)
-        if out is None:
+        msg = video_error(bench, frames, k, init_box, bench.wait_out(k + 1))
+        if msg:
             errors += 1
-            print(f"frame {k}: no output frame", flush=True)
-        elif not np.array_equal(out, want):
-            errors += 1
-            print(f"frame {k}: output video differs from the input with the box at ({bx}, {by})"
-                  f" in {int(np.any(out != want, axis=2).sum())} pixels", flush=True)
+            print(msg, flush=True)
     return errors
 
 
@@ -425,7 +419,7 @@ class CxxTracker:
         res = self.bench.read_result()
         self.last = RtlStep(**res.as_dict(), stalls=self.bench.sim.counters()["stalls"])
         self.pos = (self.last.cx, self.last.cy)
-        return True, box_at(*self.pos, rtl_box_size(self.last.size, self.scale_step, self.size))
+        return True, box_at(*self.pos, reported_size(self.last.size, self.scale_step, self.size))
 
     def __enter__(self):
         return self

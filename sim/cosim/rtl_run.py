@@ -16,7 +16,8 @@ from rtl.flow.simulators import BUILD, build_dir_for, run_cocotb
 from rtl.spec import timing
 from rtl.spec.params import BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH
 from sw_ps.ops import FrameResult
-from sim.cosim.checks import rtl_box_size, tracker_settings
+from rtl.scale_model import reported_size
+from sim.cosim.checks import tracker_settings
 
 __all__ = ["run_system", "run_rtl", "RtlTracker", "RtlStep", "HDL", "check_frame_size"]
 
@@ -92,7 +93,7 @@ def rtl_boxes(res, scene, tracker):
     from sw_ps.frames import box_at
     size = (scene.box(0)[2], scene.box(0)[3])
     positions = [res["init"]] + [s["rtl"] for s in res["steps"]]
-    sizes = [size] + [rtl_box_size(s["size"], tracker.get("scale_step", 0), size) for s in res["steps"]]
+    sizes = [size] + [reported_size(s["size"], tracker.get("scale_step", 0), size) for s in res["steps"]]
     return positions, [list(box_at(x, y, sz)) for (x, y), sz in zip(positions, sizes)]
 
 
@@ -209,7 +210,7 @@ class RtlTracker:
         r = self._wait(self.dir / f"result_{self.k}.json")
         self.last = RtlStep(**r)
         self.pos = (self.last.cx, self.last.cy)
-        return True, box_at(*self.pos, rtl_box_size(self.last.size, self.scale_step, self.size))
+        return True, box_at(*self.pos, reported_size(self.last.size, self.scale_step, self.size))
 
     def __enter__(self):
         return self

@@ -35,8 +35,7 @@ from cocotb.triggers import ClockCycles, Event, FallingEdge, First, RisingEdge, 
 from rtl.flow.simulators import cocotb_params
 from rtl.spec import layout, timing
 from rtl.spec.params import FixedParams
-from rtl.stream.box_model import draw_box, drawn_side
-from sim.cosim.checks import BOX_RGB, BOX_THICKNESS, box_for, step_record
+from sim.cosim.checks import BOX_THICKNESS, drawn_box, step_record, video_error
 from sim.cosim.checks import h_mismatches as _h_mismatches
 from sim.cosim.ps_runner import CocotbRunner
 from sim.model import FixedTracker
@@ -135,7 +134,7 @@ class SystemTB:
     async def read_result(self):
         """The PS's read of a frame's result (after its interrupt)."""
         res = await self.runner.run(driver.read_result())
-        self.irq_log.append((self.t_irq, (res.cx, res.cy, *map(drawn_side, res.size))))
+        self.irq_log.append((self.t_irq, drawn_box(res)))
         return res
 
 
@@ -163,14 +162,10 @@ async def check_video(tb, frames, checked, init_box):
     start; returns how many differ."""
     errors = 0
     for k in checked:
-        out = await tb.wait_out(k + 1)
-        bx, by, bw, bh = box_for(tb, k + 1, init_box)
-        want = draw_box(frames[k], bx, by, bw, bh, BOX_THICKNESS, BOX_RGB)
-        if not np.array_equal(out, want):
+        msg = video_error(tb, frames, k, init_box, await tb.wait_out(k + 1))
+        if msg:
             errors += 1
-            tb.dut._log.error("frame %d: output video differs from the input with the box at "
-                              "(%d, %d) in %d pixels", k, bx, by,
-                              int(np.any(out != want, axis=2).sum()))
+            tb.dut._log.error("%s", msg)
     return errors
 
 
