@@ -15,8 +15,17 @@ the fixed model's integer grey (``rtl.stream.grey_model.grey_model`` at
 reference differs from the bit-exact model by the arithmetic after the grey
 only; ``grey="exact"`` takes the same weighted sum unrounded
 (``grey_exact``), which shows what the grey's rounding costs.
+
+``channels=2`` adds a second feature channel, the gradient magnitude
+``|gx| + |gy|`` of the same grey window (:func:`sw_ps.float_ref.gradient_magnitude`),
+with its own zero mean, unit variance and the same Hanning window; the
+filter is the multi-channel MOSSE one: ``A_c = G conj(F_c)`` per channel,
+one ``B = sum_c F_c conj(F_c)``, the response ``ifft2(sum_c F_c Hc_c)``.
+The filter state is kept per channel, ``(channels, win_h, win_w)``, for
+either setting; with one channel the arithmetic is the single-channel one.
 """
 
+import cv2
 import numpy as np
 
 from rtl.spec.params import FixedParams
@@ -26,17 +35,67 @@ from rtl.scale_model import allowed, big_bounds, choose, corners, one
 from rtl.stream.decim_model import cell_pixel_index, cell_pixels, check_decim
 from rtl.stream.window_model import clamp_position, extract_window
 from sw_ps.frames import box_at, box_centre, check_box, check_frame
-from .float_ref import (fft_scaled, filter_from_ab, gauss_spectrum, preprocess_float,
-                        psr_float, response_float)
+from .float_ref import (fft_scaled, filter_from_ab, gauss_canvas, gauss_spectrum,
+                        gradient_magnitude, preprocess_float, psr_float, response_channels,
+                        standardise_float)
 from rtl.spec.regmap import (COAST_RATE_RESET, COAST_RATE_WIDTH, SCALE_LIMIT_RESET,
                               SCALE_STEP_FRAC)
 from .init import InitConfig, box_sampling_step, init_from_grey
 
-__all__ = ["FloatTracker", "FloatStep", "GREY_MODES"]
+__all__ = ["FloatTracker", "FloatStep", "GREY_MODES", "CHANNELS", "init_from_features"]
 
 #: The grey a :class:`FloatTracker` works on: the fixed model's rounded
 #: integer grey, or the same weighted sum unrounded.
 GREY_MODES = ("fixed", "exact")
+#: The feature channels a :class:`FloatTracker` can use: 1, the grey;
+#: 2, the grey and its gradient magnitude.
+CHANNELS = (1, 2)
+
+
+def init_from_features(grey, features, params, config):
+    """:func:`sw_ps.init.init_from_grey` for any feature channels.
+
+    The same augmentation (``config.warps``, the same warps of the patch and
+    of the Gaussian canvas, the centre window cut and rolled), with the
+    preprocessed single channel replaced by ``features`` of the warped
+    window: ``A_c`` is the mean of ``G_i conj(F_ic)``, the one ``B`` the
+    mean of ``sum_c F_ic conj(F_ic)``.
+
+    Parameters
+    ----------
+    grey : numpy.ndarray
+        float64 patch in 8-bit units, shape ``(patch_h, patch_w)``.
+    features : callable
+        ``features(window) -> (C, win_h, win_w)`` preprocessed channels of a
+        ``(win_h, win_w)`` grey window.
+    params : FixedParams
+    config : InitConfig
+
+    Returns
+    -------
+    a : numpy.ndarray
+        complex, ``(C, win_h, win_w)``.
+    b : numpy.ndarray
+        real, ``(win_h, win_w)``.
+    """
+    ph, pw = params.patch_h, params.patch_w
+    W, H = params.win_w, params.win_h
+    oy, ox = (ph - H) // 2, (pw - W) // 2
+    src = np.asarray(grey, dtype=np.float64)
+    canvas = gauss_canvas(params, ph, pw)
+    gshift = float(1 << params.gauss_shift)
+    a, b = 0.0, 0.0
+    for m in config.warps((pw / 2.0, ph / 2.0)):
+        img = cv2.warpAffine(src, m, (pw, ph), flags=cv2.INTER_LINEAR,
+                             borderMode=cv2.BORDER_REFLECT)
+        gw = cv2.warpAffine(canvas, m, (pw, ph), flags=cv2.INTER_LINEAR,
+                            borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+        f = fft_scaled(features(img[oy:oy + H, ox:ox + W]), params)
+        g = np.roll(gw[oy:oy + H, ox:ox + W], (-(H // 2), -(W // 2)), axis=(0, 1))
+        a = a + np.fft.fft2(g) / gshift * np.conj(f)
+        b = b + np.sum(np.real(f * np.conj(f)), axis=0)
+    n = float(config.n_samples)
+    return a / n, b / n
 
 
 class FloatStep:
@@ -69,6 +128,10 @@ class FloatTracker:
         The scale search as ``SCALE`` sets it in the PL (``step`` in
         ``1/2**SCALE_STEP_FRAC``; 0 off), with the scale, its candidates and
         the box size in float64 (:mod:`rtl.scale_model` has the rules).
+    channels : int
+        One of :data:`CHANNELS`: 1 (default), the grey only, the PL's
+        tracker; 2, the grey and its gradient magnitude (a float what-if,
+        not in the PL).
     """
 
     name = "mosse4k-float"
@@ -76,7 +139,7 @@ class FloatTracker:
     def __init__(self, params=None, *, psr_threshold=0.0, init_config=None, track=True,
                  update=True, grey="fixed", grey_weights=None, coast_threshold=0.0,
                  coast_rate=COAST_RATE_RESET, adaptive=True, scale_step=0,
-                 scale_limit=SCALE_LIMIT_RESET, scale_margin=0.0):
+                 scale_limit=SCALE_LIMIT_RESET, scale_margin=0.0, channels=1):
         self.params = params or FixedParams()
         if not isinstance(self.params, FixedParams):
             raise TypeError(f"params must be FixedParams, got {type(self.params).__name__}")
@@ -84,6 +147,12 @@ class FloatTracker:
             raise ValueError(f"psr_threshold={psr_threshold!r} must be a number >= 0")
         if grey not in GREY_MODES:
             raise ValueError(f"grey={grey!r} must be one of {GREY_MODES}")
+        if not isinstance(channels, (int, np.integer)) or isinstance(channels, bool):
+            raise TypeError(f"channels={channels!r} must be an int, one of {CHANNELS}")
+        if channels not in CHANNELS:
+            raise ValueError(f"channels={channels!r} must be one of {CHANNELS} "
+                             f"(1: grey; 2: grey and gradient magnitude)")
+        self.channels = int(channels)
         self.grey = grey
         self.grey_weights = check_weights(grey_weights or self.params.grey_weights)
         self.psr_threshold = float(psr_threshold)
@@ -180,9 +249,28 @@ class FloatTracker:
         # the patch in the grey of every other window: with "fixed" the one
         # the PL would hand to the PS
         patch = self._grey_window(frame, cx, cy, p.patch_w, p.patch_h)
-        self.a, self.b = init_from_grey(patch, p, self.init_config)
-        self.hc = filter_from_ab(self.a, self.b, p)
+        if self.channels == 1:
+            # the PS's own initialisation, so that the reference is the PL's tracker
+            a, self.b = init_from_grey(patch, p, self.init_config)
+            self.a = a[None]
+        else:
+            self.a, self.b = init_from_features(patch, self._features, p, self.init_config)
+        self._set_filter()
         return self
+
+    def _features(self, g):
+        """The preprocessed channels ``(channels, win_h, win_w)`` of a grey
+        window: its log-normalised grey, then (2 channels) its gradient
+        magnitude, taken on the grey cells before the log, normalised."""
+        p = self.params
+        x = [preprocess_float(g, p)]
+        if self.channels == 2:
+            x.append(standardise_float(gradient_magnitude(g), p))
+        return np.stack(x)
+
+    def _set_filter(self):
+        """``Hc_c = A_c / (B + reg)``, every channel over the one ``B``."""
+        self.hc = np.stack([filter_from_ab(a, self.b, self.params) for a in self.a])
 
     def _spectrum(self, frame, cx, cy, z=1.0, cap=None):
         p = self.params
@@ -190,11 +278,11 @@ class FloatTracker:
             g = self._grey_window(frame, cx, cy, p.win_w, p.win_h)
         else:
             g = self._scaled_window(frame, cx, cy, z, cap or (cx, cy))
-        return fft_scaled(preprocess_float(g, p), p)
+        return fft_scaled(self._features(g), p)
 
     def _pass(self, frame, cx, cy, z):
         p = self.params
-        r = response_float(self._spectrum(frame, cx, cy, z), self.hc, p)
+        r = response_channels(self._spectrum(frame, cx, cy, z), self.hc, p)
         return (r, *psr_float(r, p))
 
     def _scale_passes(self, frame, cx, cy):
@@ -244,8 +332,8 @@ class FloatTracker:
                                                 or psr >= self.psr_threshold):
             f = self._spectrum(frame, cx, cy, zw, (x0, y0))
             self.a = (1 - self.eta) * self.a + self.eta * self._g * np.conj(f)
-            self.b = (1 - self.eta) * self.b + self.eta * np.real(f * np.conj(f))
-            self.hc = filter_from_ab(self.a, self.b, p)
+            self.b = (1 - self.eta) * self.b + self.eta * np.sum(np.real(f * np.conj(f)), axis=0)
+            self._set_filter()
             updated = True
         k = self.decim
         self.n += dirn

@@ -139,12 +139,13 @@ def _build_fixed(name, opts, threshold, hold=False, params=None, coast=None, ada
                         psr_scale=PSR_SCALE, scale=opts.scale_of(name), hold=hold)
 
 
-def _build_float(name, opts, params=None, grey="fixed"):
+def _build_float(name, opts, params=None, grey="fixed", channels=1):
     from sw_ps.float_tracker import FloatTracker
     return ModelAdapter(name, FloatTracker(params, psr_threshold=opts.psr_threshold, grey=grey,
                                            coast_threshold=opts.coast_threshold,
                                            scale_step=opts.scale_step,
-                                           scale_margin=opts.scale_margin),
+                                           scale_margin=opts.scale_margin,
+                                           channels=channels),
                         psr_scale=1.0, scale=opts.scale_of(name))
 
 
@@ -245,6 +246,9 @@ TRACKERS = {s.name: s for s in (
                 lambda n, o: _build_fixed(n, o, o.psr_threshold, scale=False), hardware=True),
     TrackerSpec("mosse4k-float", "ours", "float64 reference (sw_ps.float_tracker."
                 "FloatTracker) on the bit-exact model's 8-bit grey, same gate", _build_float),
+    TrackerSpec("mosse4k-float-grad", "ours", "what-if: mosse4k-float with a gradient-"
+                "magnitude channel (FloatTracker(channels=2)), same gate",
+                lambda n, o: _build_float(n, o, channels=2), default=False),
     TrackerSpec("mosse4k-hw-grey10", "ours", "bit-exact model elaborated for 10-bit grey "
                 "(FixedParams(grey_bits=10)), same gate",
                 lambda n, o: _build_fixed(n, o, o.psr_threshold, params=GREY10), hardware=True,
