@@ -66,7 +66,7 @@ docs: $(STAMP)
 bench: $(STAMP)
 	@mkdir -p build/bench
 	$(PY) -m sim.fft_sqnr --json build/bench/fft_sqnr.json
-	$(PY) -m sim.bench --out build/bench --docs docs/simulation.md
+	$(PY) -m sim.bench --out build/bench --docs docs/simulation.md --core-docs docs/core.md
 
 synth: $(STAMP)
 	$(PY) -m rtl.flow.synth --out build/synth

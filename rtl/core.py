@@ -53,6 +53,7 @@ from .spec.params import BOX_SIZE_WIDTH
 from .scale_model import one as scale_one
 from .seqmul import SeqMultiplier
 from .stream import widthconv
+from .stream.frontend import WIN_SEEN_DELAY
 from .patch_store import PatchStore
 from .peak import PeakPsr
 from .preproc import Preprocessor
@@ -113,6 +114,8 @@ class TrackerCore(wiring.Component):
             "frame_w": In(X_WIDTH), "frame_h": In(Y_WIDTH),
             "sof": In(1),
             "in_sync": In(1),
+            # the front end passed a pixel of the captured frame's tracking window
+            "win_seen": In(1),
             # to the video front end
             "capture": Out(1),
             "pos_x": Out(X_WIDTH), "pos_y": Out(Y_WIDTH), "pos_k": Out(DECIM_WIDTH),
@@ -130,10 +133,12 @@ class TrackerCore(wiring.Component):
             "coasting": Out(1),
             "vel_x": Out(signed(VELOCITY_WIDTH)), "vel_y": Out(signed(VELOCITY_WIDTH)),
             "peak": Out(signed(p.fft_width)), "psr": Out(p.psr_width), "cycles": Out(32),
+            "latency": Out(32),
             "size_w": Out(SIZE_WIDTH, init=by_name("BOX_SIZE").field("w").reset << SIZE_FRAC),
             "size_h": Out(SIZE_WIDTH, init=by_name("BOX_SIZE").field("h").reset << SIZE_FRAC),
             "scale_z": Out(p.scale_frac + 2, init=scale_one(p)), "scale_n": Out(signed(8)),
-            "ev_frame_done": Out(1), "ev_patch_done": Out(1), "ev_h_done": Out(1),
+            "ev_frame_done": Out(1), "ev_position": Out(1), "ev_patch_done": Out(1),
+            "ev_h_done": Out(1),
             "ev_fft_overflow": Out(1), "ev_cmul_overflow": Out(1), "ev_coef_saturated": Out(1),
             "ev_div_by_zero": Out(1), "ev_pre_overflow": Out(1), "ev_overrun": Out(1),
             "ev_fft_framing": Out(1),
@@ -238,6 +243,7 @@ class TrackerCore(wiring.Component):
         captured = Signal()      # a complete big window waits for processing
         new_x = Signal(signed(COORD))
         new_y = Signal(signed(COORD))
+        z_upd = Signal.like(self.scale_z)    # the scale the update reads the window at
         cyc = Signal(32)
         counting = Signal()
         do_update = Signal()
@@ -248,6 +254,7 @@ class TrackerCore(wiring.Component):
             m.d.sync += captured.eq(1)
         with m.If(counting):
             m.d.sync += cyc.eq(cyc + 1)
+        since_win = self._latency_counter(m)
 
         # the reader and the big window work on cells of 2^cap_k pixels
         # (rtl/stream/decim_model.py): centres are the cells of the
@@ -336,18 +343,30 @@ class TrackerCore(wiring.Component):
                     cx = Mux(nx < 0, 0, Mux(nx >= fw, fw - 1, nx))
                     cy = Mux(ny < 0, 0, Mux(ny >= fh, fh - 1, ny))
                     m.d.sync += [new_x.eq(cx), new_y.eq(cy), self.peak.eq(best["peak"]),
-                                 self.psr.eq(best["psr"]), coasting.eq(coast)]
-                    with m.If(self.update & thr_ok & ~coast):
-                        m.d.sync += [do_update.eq(1), in_sel.eq(0), out_sel.eq(OUT_UPD)]
-                        m.d.comb += up.start_update.eq(1)
-                        start_reader(cx, cy, z_new)
-                        m.next = "U_READ2"
-                    with m.Else():
-                        m.d.sync += do_update.eq(0)
-                        m.next = "FINISH"
+                                 self.psr.eq(best["psr"]), coasting.eq(coast), z_upd.eq(z_new),
+                                 do_update.eq(self.update & thr_ok & ~coast)]
+                    m.next = "PUBLISH"
+            with m.State("PUBLISH"):
+                # the position, with its own interrupt, before the update:
+                # the gate decides only the update (docs/core.md, "Position
+                # latency")
+                m.d.sync += [pos_x.eq(new_x), pos_y.eq(new_y), self.coasting.eq(coasting),
+                             self.latency.eq(since_win)]
+                with m.If(self.track & ~coasting):
+                    m.d.sync += [self.vel_x.eq(vel_x_next), self.vel_y.eq(vel_y_next)]
+                    self._scale_step_taken(m, sc)
+                self._renormalise(m, z_upd, cap_k, pos_k)
+                m.d.comb += self.ev_position.eq(1)
+                with m.If(do_update):
+                    m.d.sync += [in_sel.eq(0), out_sel.eq(OUT_UPD)]
+                    m.d.comb += up.start_update.eq(1)
+                    start_reader(new_x, new_y, z_upd)
+                    m.next = "U_READ2"
+                with m.Else():
+                    m.next = "FINISH"
             with m.State("U_READ2"):
                 with m.If(~rd.busy):
-                    start_reader(new_x, new_y, z_new)
+                    start_reader(new_x, new_y, z_upd)
                     m.next = "U_WAIT"
             with m.State("U_WAIT"):
                 with m.If(up.done):
@@ -370,12 +389,7 @@ class TrackerCore(wiring.Component):
                     m.d.comb += self.ev_h_done.eq(1)
                     m.next = "IDLE"
             with m.State("FINISH"):
-                m.d.sync += [pos_x.eq(new_x), pos_y.eq(new_y), self.updated.eq(do_update),
-                             self.coasting.eq(coasting), self.cycles.eq(cyc), counting.eq(0)]
-                with m.If(self.track & ~coasting):
-                    m.d.sync += [self.vel_x.eq(vel_x_next), self.vel_y.eq(vel_y_next)]
-                    self._scale_step_taken(m, sc)
-                self._renormalise(m, z_new, cap_k, pos_k)
+                m.d.sync += [self.updated.eq(do_update), self.cycles.eq(cyc), counting.eq(0)]
                 m.d.comb += self.ev_frame_done.eq(1)
                 m.next = "IDLE"
         # a command sent while busy is kept (set after the FSM: a new one
@@ -430,6 +444,27 @@ class TrackerCore(wiring.Component):
             v.eq(((c >> k) << k) + ((t + (last << (f - 1)) + (1 << (f - 1))) >> f)),
         ]
         return v
+
+    def _latency_counter(self, m):
+        """Clocks since the captured frame's last tracking-window pixel
+        entered ``s_axis_video``, as LATENCY reads it when latched at the
+        position interrupt's set (saturating).
+
+        ``win_seen`` is high :data:`~rtl.stream.frontend.WIN_SEEN_DELAY`
+        clocks after that pixel's transfer clock (nothing stalls while the
+        window streams in: the core is idle then). The count is latched in
+        PUBLISH, whose clock edge sets IRQ_STATUS.position: the start value
+        makes LATENCY the number of clock edges from the pixel's transfer to
+        that one. Only a captured frame's window pixels raise
+        ``win_seen``, and the core captures no frame while it is busy, so
+        the last one before the publish is that frame's."""
+        top = (1 << len(self.latency)) - 1
+        cnt = Signal(len(self.latency), init=top, name="since_win")
+        with m.If(self.win_seen):
+            m.d.sync += cnt.eq(WIN_SEEN_DELAY + 1)
+        with m.Elif(cnt != top):
+            m.d.sync += cnt.eq(cnt + 1)
+        return cnt
 
     def _scale_search(self, m, k):
         """The passes of a frame and their winner (:mod:`rtl.scale_model`).

@@ -29,7 +29,7 @@ from .axil_regs import AxiLiteRegs, config_constants
 from .core import TrackerCore
 from .interfaces import BramPortSignature, connect_flat, flat_members
 from .spec.params import BOX_SIZE_WIDTH, BUILD_MAX_HEIGHT, BUILD_MAX_WIDTH, FixedParams
-from .spec.regmap import FRAMING_ERRORS, SIZE_FRAC, SIZE_WIDTH, registers
+from .spec.regmap import FRAMING_ERRORS, SIZE_FRAC, SIZE_WIDTH, by_name, registers
 from .stream.frontend import VideoFrontEnd
 
 __all__ = ["MosseTracker"]
@@ -136,7 +136,7 @@ class MosseTracker(wiring.Component):
         m.d.comb += [
             core.big_done.eq(fe.big_done), core.big_abort.eq(fe.big_abort),
             core.frame_w.eq(fe.frame_w), core.frame_h.eq(fe.frame_h),
-            core.sof.eq(fe.sof), core.in_sync.eq(fe.in_sync),
+            core.sof.eq(fe.sof), core.in_sync.eq(fe.in_sync), core.win_seen.eq(fe.win_seen),
             fe.capture.eq(core.capture), fe.pos_x.eq(core.pos_x), fe.pos_y.eq(core.pos_y),
             fe.pos_k.eq(core.pos_k),
             fe.grey_wr.eq(regs.grey_weights_r), fe.grey_wg.eq(regs.grey_weights_g),
@@ -188,9 +188,10 @@ class MosseTracker(wiring.Component):
             regs.position_decim.eq(core.pos_k),
             regs.frame_count_count.eq(fe.frame_count),
             regs.peak_value.eq(core.peak), regs.psr_value.eq(core.psr),
-            regs.cycles_count.eq(core.cycles),
+            regs.cycles_count.eq(core.cycles), regs.latency_count.eq(core.latency),
             regs.frame_size_width.eq(fe.frame_w), regs.frame_size_height.eq(fe.frame_h),
             regs.irq_status_frame_done_set.eq(core.ev_frame_done),
+            regs.irq_status_position_set.eq(core.ev_position),
             regs.irq_status_patch_done_set.eq(core.ev_patch_done),
             regs.irq_status_h_done_set.eq(core.ev_h_done),
             regs.flags_fft_overflow_set.eq(core.ev_fft_overflow),
@@ -216,8 +217,7 @@ class MosseTracker(wiring.Component):
             moved.append((c != c_d) & (c != 0))
         m.d.comb += regs.flags_framing_set.eq(Cat(*moved).any())
 
-        irq_set = Cat(regs.irq_status_frame_done, regs.irq_status_patch_done,
-                      regs.irq_status_h_done, regs.irq_status_error)
-        irq_en = Cat(regs.irq_enable_frame_done, regs.irq_enable_patch_done,
-                     regs.irq_enable_h_done, regs.irq_enable_error)
+        causes = [f.name for f in by_name("IRQ_STATUS").fields]
+        irq_set = Cat(*(getattr(regs, f"irq_status_{c}") for c in causes))
+        irq_en = Cat(*(getattr(regs, f"irq_enable_{c}") for c in causes))
         m.d.comb += self.irq.eq((irq_set & irq_en).any())

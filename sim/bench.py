@@ -38,6 +38,8 @@ __all__ = ["main", "docs_block", "replace_block"]
 
 #: The markers of the generated block in ``docs/simulation.md``.
 BEGIN, END = "<!-- make bench: begin -->", "<!-- make bench: end -->"
+#: The markers of the frame block of ``docs/core.md`` (:func:`frame_block`).
+FRAME_BEGIN, FRAME_END = "<!-- make bench: frame begin -->", "<!-- make bench: frame end -->"
 #: What each path of ``sim_cycles_per_s`` runs (the table's rows, in order).
 PATHS = {
     "verilator_cpp": ("Verilator, C++ harness", "`sim/cosim/cxx/harness.cpp` around the "
@@ -109,19 +111,37 @@ def docs_block(res):
         f"frames with its compiled kernel, {res['model_frames_per_s_numpy']} with the numpy "
         f"models (it only looks at the windows). The hardware runs at the video's 60 frames/s "
         f"at {CLOCK_HZ / 1e6:g} MHz; its {_n(res['worst_case_cycles_per_frame'])} clocks of "
-        f"processing a frame would allow {res['hw_fps_processing_bound']}.")
+        f"processing a frame would allow {res['hw_fps_processing_bound']}. The position is "
+        f"published {_n(res['position_latency_clocks'])} clocks "
+        f"({res['position_latency_us']} us) after the tracking window's last pixel "
+        f"(`position_latency_clocks`, the C++ harness's 4K run).")
     return "\n".join([BEGIN, "", *rows, "", prose, "", END])
 
 
-def replace_block(path, block):
-    """Replace the text from :data:`BEGIN` to :data:`END` in file ``path`` by ``block``."""
+def frame_block(res):
+    """The Markdown of the frame block of ``docs/core.md``: the processing
+    cycles and the position latency of the C++ harness's 4K run."""
+    worst, budget = res["worst_case_cycles_per_frame"], res["frame_budget_cycles"]
+    lat = res["position_latency_clocks"]
+    rows = ["| figure (`make bench`, C++ harness, 3840x2160, the tracker as `make eval` runs it) "
+            "| clocks | |", "|---|---|---|",
+            f"| processing a frame, three scales and the update (`CYCLES`, the same every frame) "
+            f"| {_n(worst)} | {100 * worst / budget:.1f} % of the {_n(budget)}-clock frame |",
+            f"| position latency: the tracking window's last pixel to the `position` interrupt "
+            f"(`LATENCY`, equal to the bench's own measure) | {_n(lat)} | "
+            f"{res['position_latency_us']} us |"]
+    return "\n".join([FRAME_BEGIN, "", *rows, "", FRAME_END])
+
+
+def replace_block(path, block, begin=BEGIN, end=END):
+    """Replace the text from ``begin`` to ``end`` in file ``path`` by ``block``."""
     from rtl.flow.tools import write_if_changed
     path = pathlib.Path(path)
     text = path.read_text()
-    if text.count(BEGIN) != 1 or text.count(END) != 1 or text.index(BEGIN) > text.index(END):
-        raise ValueError(f"{path} must hold the markers {BEGIN} ... {END} once, in that order")
-    head, rest = text.split(BEGIN)
-    tail = rest.split(END)[1]
+    if text.count(begin) != 1 or text.count(end) != 1 or text.index(begin) > text.index(end):
+        raise ValueError(f"{path} must hold the markers {begin} ... {end} once, in that order")
+    head, rest = text.split(begin)
+    tail = rest.split(end)[1]
     return write_if_changed(path, head + block + tail)
 
 
@@ -130,6 +150,7 @@ def main(argv=None):
     ap.add_argument("--out", default="build/bench")
     ap.add_argument("--skip-icarus", action="store_true")
     ap.add_argument("--docs", help="Markdown file whose make-bench block is rewritten")
+    ap.add_argument("--core-docs", help="Markdown file whose make-bench frame block is rewritten")
     a = ap.parse_args(argv)
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -153,6 +174,9 @@ def main(argv=None):
     from sim.eval.protocol import TRACKER_SETTINGS
     vx = run_system_cxx(sequence="reef_haze", frames=2, **TRACKER_SETTINGS)
     worst = max(s["cycles"] for s in vx["steps"])
+    if vx["latency_errors"]:
+        raise SystemExit(f"bench: LATENCY differs from the bench's own measure on "
+                         f"{vx['latency_errors']} frames")
     speeds = {"verilator_fast": vf["stream_cycles_per_s"], "verilator_cocotb": vc,
               "verilator_cpp": vx["cycles_per_s"]}
     if not a.skip_icarus:
@@ -171,6 +195,10 @@ def main(argv=None):
         "hw_fps_processing_bound": round(CLOCK_HZ / worst, 1),
         "worst_case_cycles_per_frame": worst,
         "frame_budget_cycles": FRAME_CLOCKS,
+        # the bench's own measure (equal to LATENCY): the tracking window's
+        # last pixel on s_axis_video to the position interrupt
+        "position_latency_clocks": vx["position_latency_clocks"],
+        "position_latency_us": round(vx["position_latency_clocks"] / CLOCK_HZ * 1e6, 1),
         "fft_sqnr_db": sqnr,
     }
     (out / "bench.json").write_text(json.dumps(res, indent=2))
@@ -190,12 +218,18 @@ def main(argv=None):
           f"frames/s")
     print(f"worst-case processing: {worst:,} clocks a frame, {100 * worst / FRAME_CLOCKS:.1f} % "
           f"of the {FRAME_CLOCKS:,}-clock budget")
+    print(f"position latency: {res['position_latency_clocks']:,} clocks "
+          f"({res['position_latency_us']} us) from the tracking window's last pixel to the "
+          f"position interrupt (LATENCY, equal to the bench's own measure)")
     print(f"wrote {out / 'bench.json'}")
     if a.docs:
         if "icarus" not in speeds:
             raise SystemExit("--docs needs every path: drop --skip-icarus")
         replace_block(a.docs, docs_block(res))
         print(f"wrote the speed table into {a.docs}")
+    if a.core_docs:
+        replace_block(a.core_docs, frame_block(res), FRAME_BEGIN, FRAME_END)
+        print(f"wrote the frame figures into {a.core_docs}")
     return res
 
 

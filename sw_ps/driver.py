@@ -40,7 +40,7 @@ from .ops import (IRQ_CAUSES, BramRead, BramWrite, DriverError, FrameResult, Reg
 
 __all__ = ["modify_reg", "expect_irq", "check_config", "configure", "read_patch",
            "write_coefficients", "read_coefficients", "compute_ab", "capture_patch", "load_h",
-           "initialise", "start_tracking", "read_result", "recover", "psr_threshold_q",
+           "initialise", "start_tracking", "read_position", "read_done", "read_result", "recover", "psr_threshold_q",
            "wait_idle", "recovery_action", "check_decim", "PsDriver", "COEF_PARTS", "RECOVERY", "ERROR_FLAGS"]
 
 #: Every part of the coefficient BRAM (A, B written by the PS; Hc by the PL).
@@ -297,24 +297,44 @@ def start_tracking(psr_threshold=0, track=True, update=True, box=True, coast_thr
                           box_en=int(box))
 
 
-def read_result(frames=3):
-    """After a frame's interrupt: its :class:`FrameResult`; the interrupt is then cleared."""
-    yield from expect_irq("frame_done", frames, clear=False)
+def read_position(frames=3):
+    """After a frame's ``position`` interrupt: its :class:`FrameResult`
+    without ``cycles`` and ``updated`` (the update may still be running);
+    the interrupt is then cleared."""
+    yield from expect_irq("position", frames, clear=False)
     pos = yield RegRead("POSITION")
     peak = yield RegRead("PEAK")
     psr = yield RegRead("PSR")
-    cycles = yield RegRead("CYCLES")
-    flags = yield RegRead("FLAGS")
     status = yield RegRead("STATUS")
     vel = yield RegRead("VELOCITY")
     size = yield RegRead("SIZE")
     scale = yield RegRead("SCALE_STATE")
-    yield RegWrite("IRQ_STATUS", dict(frame_done=1))
+    latency = yield RegRead("LATENCY")
+    yield RegWrite("IRQ_STATUS", dict(position=1))
     return FrameResult(cx=pos["x"], cy=pos["y"], decim=pos["decim"], peak=peak["value"],
                        psr=psr["value"], coasting=bool(status["coasting"]),
                        velocity=(vel["x"], vel["y"]), size=(size["w"], size["h"]),
-                       z=scale["z"], n=scale["n"],
-                       cycles=cycles["count"], updated=bool(status["updated"]), flags=flags)
+                       z=scale["z"], n=scale["n"], latency=latency["count"])
+
+
+def read_done(res, frames=3):
+    """After a frame's ``frame_done`` interrupt: CYCLES, STATUS.updated and
+    FLAGS into ``res`` (the frame's :func:`read_position` result), which is
+    returned; the interrupt is then cleared."""
+    yield from expect_irq("frame_done", frames, clear=False)
+    cycles = yield RegRead("CYCLES")
+    flags = yield RegRead("FLAGS")
+    status = yield RegRead("STATUS")
+    yield RegWrite("IRQ_STATUS", dict(frame_done=1))
+    res.cycles, res.updated, res.flags = cycles["count"], bool(status["updated"]), flags
+    return res
+
+
+def read_result(frames=3):
+    """A frame's whole :class:`FrameResult`: :func:`read_position`, then
+    :func:`read_done`."""
+    res = yield from read_position(frames)
+    return (yield from read_done(res, frames))
 
 
 def recover():

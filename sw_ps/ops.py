@@ -124,7 +124,8 @@ class WaitIrq:
 
 @dataclass
 class FrameResult:
-    """One frame's result as the PS reads it after ``frame_done``.
+    """One frame's result as the PS reads it: the position part after the
+    ``position`` interrupt, ``cycles`` and ``updated`` after ``frame_done``.
 
     ``cx, cy`` is the new window centre (full-resolution pixels), ``decim``
     its sampling step's log2 (POSITION.decim), ``peak`` the signed response peak
@@ -146,6 +147,8 @@ class FrameResult:
     size: tuple = (0, 0)
     z: int = 0
     n: int = 0
+    #: LATENCY: clocks from the tracking window's last pixel to the position interrupt
+    latency: int = 0
 
     def psr_value(self, params):
         """The PSR as a float, from ``params.psr_frac``."""

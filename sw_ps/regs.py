@@ -49,6 +49,7 @@ VELOCITY = 0x064
 SCALE = 0x068
 SIZE = 0x06C
 SCALE_STATE = 0x070
+LATENCY = 0x074
 
 # -- ID (ro) ---------------------------------------------------------------------
 ID_ID_SHIFT = 0
@@ -129,6 +130,9 @@ IRQ_STATUS_H_DONE_MASK = IRQ_STATUS_H_DONE
 IRQ_STATUS_ERROR = 1 << 3
 IRQ_STATUS_ERROR_SHIFT = 3
 IRQ_STATUS_ERROR_MASK = IRQ_STATUS_ERROR
+IRQ_STATUS_POSITION = 1 << 4
+IRQ_STATUS_POSITION_SHIFT = 4
+IRQ_STATUS_POSITION_MASK = IRQ_STATUS_POSITION
 
 IRQ_ENABLE_FRAME_DONE = 1 << 0
 IRQ_ENABLE_FRAME_DONE_SHIFT = 0
@@ -142,6 +146,9 @@ IRQ_ENABLE_H_DONE_MASK = IRQ_ENABLE_H_DONE
 IRQ_ENABLE_ERROR = 1 << 3
 IRQ_ENABLE_ERROR_SHIFT = 3
 IRQ_ENABLE_ERROR_MASK = IRQ_ENABLE_ERROR
+IRQ_ENABLE_POSITION = 1 << 4
+IRQ_ENABLE_POSITION_SHIFT = 4
+IRQ_ENABLE_POSITION_MASK = IRQ_ENABLE_POSITION
 
 # -- INIT_POS (rw) and POSITION (ro): x in [12:0], y in [27:16], decim in [30:28] --------
 INIT_POS_X_SHIFT = 0
@@ -268,6 +275,8 @@ SCALE_STATE_Z_SHIFT = 0
 SCALE_STATE_Z_MASK = 0xFFFF << 0          # Q.scale_frac cells a sample
 SCALE_STATE_N_SHIFT = 16
 SCALE_STATE_N_MASK = 0xFF << 16           # signed
+LATENCY_COUNT_SHIFT = 0
+LATENCY_COUNT_MASK = 0xFFFFFFFF
 
 #: Access kind of every register.
 ACCESS = {
@@ -277,7 +286,7 @@ ACCESS = {
     "FLAGS": "w1c", "FRAME_SIZE": "ro", "ERR_TLAST": "ro", "ERR_SOF": "ro",
     "GREY_WEIGHTS": "rw", "BOX_COLOUR": "rw", "BOX_SIZE": "rw",
     "COAST_THRESHOLD": "rw", "COAST": "rw", "VELOCITY": "ro",
-    "SCALE": "rw", "SIZE": "ro", "SCALE_STATE": "ro",
+    "SCALE": "rw", "SIZE": "ro", "SCALE_STATE": "ro", "LATENCY": "ro",
 }
 
 #: Field names of every register, lowest bit first.
@@ -288,8 +297,8 @@ FIELDS = {
     "CONTROL": ("operate", "track", "update", "box_en"),
     "COMMAND": ("capture_patch", "h_from_ps", "soft_reset", "start_at_init"),
     "STATUS": ("busy", "patch_ready", "h_ready", "in_sync", "updated", "coasting"),
-    "IRQ_STATUS": ("frame_done", "patch_done", "h_done", "error"),
-    "IRQ_ENABLE": ("frame_done", "patch_done", "h_done", "error"),
+    "IRQ_STATUS": ("frame_done", "patch_done", "h_done", "error", "position"),
+    "IRQ_ENABLE": ("frame_done", "patch_done", "h_done", "error", "position"),
     "INIT_POS": ("x", "y", "decim"),
     "POSITION": ("x", "y", "decim"),
     "FRAME_COUNT": ("count",),
@@ -312,6 +321,7 @@ FIELDS = {
     "SCALE": ("step", "limit", "margin"),
     "SIZE": ("w", "h"),
     "SCALE_STATE": ("z", "n"),
+    "LATENCY": ("count",),
 }
 
 

@@ -82,7 +82,8 @@ class ModelPl:
         inputs["POSITION", "x"], inputs["POSITION", "y"] = r.cx, r.cy
         inputs["PEAK", "value"], inputs["PSR", "value"] = r.peak, r.psr
         inputs["STATUS", "updated"] = int(r.updated)
-        self.regs.set_bits("IRQ_STATUS", regs.IRQ_STATUS_FRAME_DONE)
+        # the model's frame is done at once: its position and its end together
+        self.regs.set_bits("IRQ_STATUS", regs.IRQ_STATUS_POSITION | regs.IRQ_STATUS_FRAME_DONE)
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +109,9 @@ def test_driver_sequences_track_like_the_model(scene):
     assert pl.regs.state["IRQ_STATUS"] == 0
     run(driver.start_tracking(driver.psr_threshold_q(0.0, P)))
     for k in range(1, 4):
-        res = run(driver.read_result(), before_wait=lambda op: pl.feed(frames[k]))
+        # the frame arrives before the position interrupt; frame_done needs no new one
+        res = run(driver.read_result(),
+                  before_wait=lambda op: op.cause == "position" and pl.feed(frames[k]))
         r = ref.step(frames[k])
         assert isinstance(res, FrameResult)
         assert (res.cx, res.cy, res.peak, res.psr, res.updated) == (r.cx, r.cy, r.peak, r.psr,
@@ -120,8 +123,8 @@ def test_driver_sequences_track_like_the_model(scene):
 def test_negative_peak_is_sign_extended():
     pl = ModelPl()
     pl.regs.inputs["PEAK", "value"] = -5
-    pl.regs.set_bits("IRQ_STATUS", regs.IRQ_STATUS_FRAME_DONE)
-    pl.regs.state["IRQ_ENABLE"] = regs.IRQ_ENABLE_FRAME_DONE
+    pl.regs.set_bits("IRQ_STATUS", regs.IRQ_STATUS_POSITION | regs.IRQ_STATUS_FRAME_DONE)
+    pl.regs.state["IRQ_ENABLE"] = regs.IRQ_ENABLE_POSITION | regs.IRQ_ENABLE_FRAME_DONE
     assert ModelRunner({}, ctrl=pl).run(driver.read_result()).peak == -5
     assert regs.pack("PEAK", dict(value=-5)) == 0xFFFFFFFB
 

@@ -204,10 +204,13 @@ def _map(psr_q, peak_q, grey, vel_frac):
             F("h_done", 2, 1, 0, "Hc derivation finished"),
             F("error", 3, 1, 0, "a control-plane flag was set: FLAGS.size_changed, "
                                 "pos_clamped or ps_write_refused (docs/recovery.md)"),
+            F("position", 4, 1, 0, "a frame's position is ready (POSITION, PEAK, PSR, SIZE, "
+                                   "SCALE_STATE, VELOCITY, STATUS.coasting, LATENCY); the "
+                                   "update may still run, frame_done follows"),
         ), "Interrupt causes; irq is high while any enabled cause is set (level)."),
         Register("IRQ_ENABLE", 0x018, "rw", (
             F("frame_done", 0, 1, 0, ""), F("patch_done", 1, 1, 0, ""), F("h_done", 2, 1, 0, ""),
-            F("error", 3, 1, 0, ""),
+            F("error", 3, 1, 0, ""), F("position", 4, 1, 0, ""),
         ), "Interrupt enables."),
         Register("INIT_POS", 0x020, "rw", (
             F("x", 0, X_WIDTH, 0, "initial window centre, x"),
@@ -315,6 +318,12 @@ def _map(psr_q, peak_q, grey, vel_frac):
                                         "(CONFIG-independent: 1 << scale_frac is one cell)"),
             F("n", 16, 8, 0, "signed net number of scale steps since start_at_init"),
         ), "The scale search's state."),
+        Register("LATENCY", 0x074, "ro", (
+            F("count", 0, 32, 0, "clocks from the transfer on s_axis_video of the tracking "
+                                 "window's last pixel to IRQ_STATUS.position (saturating)"),
+        ), "Position latency of the last frame. The tracking window is the W x H cells at "
+           "the frame's start position and step, clamped into the frame: its last pixel is "
+           "the last one in raster order (docs/core.md, \"Position latency\")."),
     )
 
 

@@ -11,7 +11,7 @@ raster, i.e. 148.5 MHz at 4 pixels a clock, 1100 clocks a line and
 :data:`FRAME_CLOCKS_4K` clocks a frame.
 """
 
-__all__ = ["CLOCK_HZ", "HALF_PERIOD_NS", "CLOCK_PERIOD_NS", "PIXELS_PER_CLOCK", "RASTERS",
+__all__ = ["CLOCK_HZ", "HALF_PERIOD_NS", "CLOCK_PERIOD_NS", "PIXELS_PER_CLOCK", "RASTERS", "pixel_clock",
            "MIN_FRAME_CLOCKS", "FRAME_CLOCKS_4K", "raster", "frame_clocks", "bench_parameters"]
 
 #: The PL's video and processing clock.
@@ -69,6 +69,16 @@ def frame_clocks(width, height):
 
 #: Clocks a 3840x2160p60 frame lasts: the processing budget of a frame.
 FRAME_CLOCKS_4K = frame_clocks(3840, 2160)
+
+
+def pixel_clock(x, y, width, height):
+    """Clocks from the start-of-frame beat's transfer to the transfer of the
+    beat holding pixel ``(x, y)``, when the source never waits: each line
+    lasts ``h_total / PIXELS_PER_CLOCK`` clocks, active beats first."""
+    if not (0 <= x < width and 0 <= y < height):
+        raise ValueError(f"pixel ({x}, {y}) is outside the {width}x{height} frame")
+    h_total, _ = raster(width, height)
+    return y * (h_total // PIXELS_PER_CLOCK) + x // PIXELS_PER_CLOCK
 
 
 def bench_parameters(width, height):

@@ -56,7 +56,11 @@ from .select import WindowSelect
 from .skid import SkidBuffer
 from .widthconv import PixelSerializer, big_layout, check_decim_max, entry_layout, k_shape
 
-__all__ = ["VideoFrontEnd", "big_layout", "ERROR_PORTS"]
+__all__ = ["VideoFrontEnd", "big_layout", "ERROR_PORTS", "WIN_SEEN_DELAY"]
+
+#: Clocks from a beat's transfer on ``s_axis_video`` to its ``win_seen``
+#: (stages A and B: the flag is raised as the beat leaves stage B).
+WIN_SEEN_DELAY = 2
 
 PPC = 4
 #: Names of the error counter outputs: ``err_<name>`` for every framing
@@ -128,6 +132,11 @@ class VideoFrontEnd(wiring.Component):
         the rounded mean of its pixels.
     frame_w : Out(X_WIDTH), frame_h : Out(Y_WIDTH), frame_count : Out(32)
     sof, eof, big_done, big_abort, in_sync : Out(1)
+    win_seen : Out(1)
+        A pixel of the captured frame's tracking window (the ``W x H`` cells
+        at the frame's position and step) leaves stage B,
+        :data:`WIN_SEEN_DELAY` clocks after its transfer: the last one of a
+        frame starts the core's position latency count.
     err_early_tlast, err_late_tlast, err_missing_sof, err_mid_sof : Out(16)
         :data:`ERROR_PORTS`, ``ERROR_COUNTER_WIDTH`` bits; saturating,
         cleared by ``clear_errors``.
@@ -158,7 +167,7 @@ class VideoFrontEnd(wiring.Component):
             "big": Out(stream.Signature(big_layout(win_w, win_h, grey_bits))),
             "frame_w": Out(X_WIDTH), "frame_h": Out(Y_WIDTH), "frame_count": Out(32),
             "sof": Out(1), "eof": Out(1), "big_done": Out(1), "big_abort": Out(1),
-            "in_sync": Out(1),
+            "in_sync": Out(1), "win_seen": Out(1),
             **{name: Out(ERROR_COUNTER_WIDTH) for name in ERROR_PORTS},
         })
 
@@ -371,6 +380,8 @@ class VideoFrontEnd(wiring.Component):
         lanes = Signal(PPC)
         m.d.comb += lanes.eq(b.big & Cat(*([f.in_frame & live_new] * PPC)))
         take = lanes.any() & (b.cell_end | f.tlast)
+        # the core's position latency counts from the last of these
+        m.d.comb += self.win_seen.eq(en & b.valid & take & (b.win & lanes).any())
         eol = f.tlast | b.right_edge
         bottom = b.row_last | f.last_line
         final = take & eol & bottom

@@ -12,7 +12,7 @@ fall inside the captured part.
 
 import numpy as np
 
-__all__ = ["window_index", "extract_window", "clamp_position"]
+__all__ = ["window_index", "extract_window", "clamp_position", "last_pixel"]
 
 
 def clamp_position(cx, cy, fw, fh):
@@ -37,3 +37,20 @@ def extract_window(img, cx, cy, w, h):
     fh, fw = img.shape[:2]
     ys, xs = window_index(cx, cy, w, h, fw, fh)
     return img[np.ix_(ys, xs)] if img.ndim == 2 else img[ys][:, xs]
+
+
+def last_pixel(cx, cy, k, w, h, fw, fh):
+    """The tracking window's last frame pixel ``(x, y)`` in raster order.
+
+    The tracking window is the ``w x h`` cells of ``2**k`` pixels around the
+    cell of ``(cx, cy)`` (``docs/stream.md``, "Sampling step"), clamped into
+    the ``fw x fh`` frame; its last pixel is where the PL's position latency
+    (LATENCY) counts from.
+    """
+    for name, v, low in (("k", k, 0), ("w", w, 1), ("h", h, 1), ("fw", fw, 1), ("fh", fh, 1)):
+        if not isinstance(v, (int, np.integer)) or v < low:
+            raise ValueError(f"{name}={v!r} must be an int >= {low}")
+    cx, cy = clamp_position(cx, cy, fw, fh)
+    x = min(fw - 1, (((cx >> k) + w // 2) << k) - 1)
+    y = min(fh - 1, (((cy >> k) + h // 2) << k) - 1)
+    return x, y

@@ -8,12 +8,14 @@ No cocotb here, so that the C++ harness runs without it.
 import numpy as np
 
 from rtl.spec import layout
+from rtl.spec.timing import pixel_clock
+from rtl.stream.window_model import last_pixel
 from rtl.stream.box_model import draw_box, drawn_side
 from rtl.spec.regmap import by_name
 from sw_ps import regs
 
 __all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches", "step_matches",
-           "step_record", "tracker_settings", "drawn_box", "video_error"]
+           "step_record", "tracker_settings", "drawn_box", "video_error", "position_latency"]
 
 #: Box line thickness the PS sets (pixels).
 BOX_THICKNESS = 2
@@ -38,13 +40,25 @@ def box_for(tb, k, init_pos):
     return pos
 
 
+def position_latency(t_sof, t_irq, pos, k, params, width, height):
+    """Clocks from the transfer of the tracking window's last pixel to the
+    rise of the position interrupt, as a bench measures it: ``t_sof`` is the
+    cycle of the frame's start-of-frame transfer, ``t_irq`` the cycle the
+    interrupt was seen high, ``pos`` and ``k`` the position and step the
+    frame was captured at (the result before it), in a frame the source
+    streams without waiting (:func:`rtl.spec.timing.pixel_clock`)."""
+    x, y = last_pixel(*pos, k, params.win_w, params.win_h, width, height)
+    return t_irq - (t_sof + pixel_clock(x, y, width, height))
+
+
 def step_record(k, res, r):
     """The JSON record of frame ``k``: the RTL's result as the PS read it
     (``res``) beside the model's step (``r``), and whether they match."""
     return dict(frame=k, rtl=[res.cx, res.cy], model=[r.cx, r.cy], decim=res.decim,
                 model_decim=r.k, size=list(res.size), model_size=list(r.size), z=res.z,
                 model_z=r.z, peak=res.peak, model_peak=r.peak, psr=res.psr, model_psr=r.psr,
-                cycles=res.cycles, flags=res.flags, match=step_matches(res, r))
+                cycles=res.cycles, latency=res.latency, flags=res.flags,
+                match=step_matches(res, r))
 
 
 def tracker_settings(psr_threshold, coast_threshold, scale_step, scale_margin):

@@ -23,8 +23,8 @@ import numpy as np
 from rtl.spec import layout
 from rtl.spec.params import FixedParams
 from rtl.scale_model import reported_size
-from sim.cosim.checks import (BOX_THICKNESS, drawn_box, h_mismatches, step_record,
-                              tracker_settings, video_error)
+from sim.cosim.checks import (BOX_THICKNESS, drawn_box, h_mismatches, position_latency,
+                              step_record, tracker_settings, video_error)
 from sim.cosim.cxx_sim import TIMEOUT, CxxSim
 from sim.cosim.rtl_run import RtlStep, check_frame_size
 from sw_ps import driver, regs
@@ -149,11 +149,14 @@ class CxxBench:
         return self.outputs.get(n)
 
     def read_result(self):
-        """The PS's read of a frame's result (after its interrupt)."""
-        res = self.runner.run(driver.read_result())
-        self.irq_log.append((self.runner.t_irq, drawn_box(res)))
+        """The PS's read of a frame's result (after its interrupts); also
+        returns the cycle of its position interrupt."""
+        res = self.runner.run(driver.read_position())
+        t_pos = self.runner.t_irq
+        self.runner.run(driver.read_done(res))
+        self.irq_log.append((t_pos, drawn_box(res)))
         self._collect()
-        return res
+        return res, t_pos
 
     def initialise(self, params, frame0, x0, y0, box_w, box_h, init_cfg):
         """Frame 0 through with tracking off, then :func:`sw_ps.driver.initialise`
@@ -183,21 +186,29 @@ def _track(bench, model, frames, params, progress, paced=False):
     is still busy for is skipped by the PL (an overrun) but not by the
     model, so a frame size whose frame period is shorter than the core's
     cycles (720p with the scale search) is run paced."""
+    first = len(bench.queue)     # queue index of frame 1
     if not paced:
         for k in range(1, len(frames)):
             bench.push(frames[k])
     steps = []
     scale = 1.0 / params.psr_scale
+    fh, fw = frames[0].shape[:2]
     for k in range(1, len(frames)):
         if paced:
             bench.push(frames[k])
-        res = bench.read_result()
+        cap, cap_k = model.pos, model.decim
+        res, t_pos = bench.read_result()
         r = model.step(frames[k])
         steps.append(step_record(k, res, r))
+        sent = bench.sent
+        n = first + k - 1
+        steps[-1]["latency_tb"] = (position_latency(sent[n], t_pos, cap, cap_k, params, fw, fh)
+                                   if n < len(sent) else None)
         ok = steps[-1]["match"]
         if progress:
             print(f"frame {k}: RTL ({res.cx}, {res.cy}) psr {res.psr * scale:.2f}, model "
-                  f"({r.cx}, {r.cy}) psr {r.psr * scale:.2f}, {res.cycles} cycles"
+                  f"({r.cx}, {r.cy}) psr {r.psr * scale:.2f}, {res.cycles} cycles, latency "
+                  f"{res.latency} (bench {steps[-1]['latency_tb']})"
                   + ("" if ok else "  MISMATCH"), flush=True)
     return steps
 
@@ -228,6 +239,7 @@ def failures(res):
     """One phrase per failed check of a :func:`run_system_cxx` result."""
     checks = [
         (res["mismatches"], "frames differ from the model"),
+        (res["latency_errors"], "frames' LATENCY differs from the bench's measure"),
         (res["coef_mismatches"], "A/B/Hc words differ from the model"),
         (res["box_errors"], "output frames wrong"),
         (res["passthrough_errors"], "pass-through frames differ from their input"),
@@ -275,6 +287,8 @@ def _system_track(bench, scene, frames, params, *, seed, check_coefs, psr_thresh
     (w0, c0), (w1, c1) = bench.t_reset, bench.t_out0
     return dict(frames=len(frames), init=[x0, y0], steps=steps,
                 mismatches=sum(not st["match"] for st in steps), box_errors=box_errors,
+                latency_errors=sum(st["latency_tb"] != st["latency"] for st in steps),
+                position_latency_clocks=max(st["latency_tb"] or 0 for st in steps),
                 stalls=c["stalls"], sink_errors=c["sink_errors"],
                 stream_errors=c["stream_errors"], coef_mismatches=coef_bad,
                 h_init_mismatches=h_bad, passthrough_errors=pass_bad, patch_mismatches=patch_bad,
@@ -416,7 +430,7 @@ class CxxTracker:
         if self.bench is None:
             raise RuntimeError("CxxTracker.update before init")
         self.bench.push(frame)
-        res = self.bench.read_result()
+        res, _ = self.bench.read_result()
         self.last = RtlStep(**res.as_dict(), stalls=self.bench.sim.counters()["stalls"])
         self.pos = (self.last.cx, self.last.cy)
         return True, box_at(*self.pos, reported_size(self.last.size, self.scale_step, self.size))

@@ -35,7 +35,8 @@ from cocotb.triggers import ClockCycles, Event, FallingEdge, First, RisingEdge, 
 from rtl.flow.simulators import cocotb_params
 from rtl.spec import layout, timing
 from rtl.spec.params import FixedParams
-from sim.cosim.checks import BOX_THICKNESS, drawn_box, step_record, video_error
+from sim.cosim.checks import (BOX_THICKNESS, drawn_box, position_latency, step_record,
+                              video_error)
 from sim.cosim.checks import h_mismatches as _h_mismatches
 from sim.cosim.ps_runner import CocotbRunner
 from sim.model import FixedTracker
@@ -55,7 +56,7 @@ class SystemTB:
         self.dut = dut
         self.work = pathlib.Path(P["workdir"])
         self.work.mkdir(parents=True, exist_ok=True)
-        self.t_irq = None        # cycle of the last interrupt seen
+        self.t_irq = None        # cycle of the last rise of the interrupt line
         dut.aresetn.value = 0
         dut.frame_ready.value = 0
         dut.sink_ready.value = 1
@@ -64,7 +65,7 @@ class SystemTB:
         self.queue = []          # frames to stream, in order
         self.queued = Event()
         self.sent = []           # (index into queue, cycle when the file was handed over)
-        self.irq_log = []        # (cycle, position) of every frame result
+        self.irq_log = []        # (cycle of its position interrupt, drawn box) of every result
         self.out_times = []      # (wall seconds, simulated clocks) at each output frame's end
 
     def push(self, frame):
@@ -129,13 +130,26 @@ class SystemTB:
                         Timer(limit_cycles * timing.CLOCK_PERIOD_NS, unit="ns"))
         await self.ps(True)
         assert int(self.dut.irq.value), f"no interrupt within {limit_cycles} clocks"
-        self.t_irq = self.cycles()
+        # the bench records the rise at the edge after it, visible one edge later
+        await ClockCycles(self.dut.aclk, 1)
+        self.t_irq = int(self.dut.irq_rise_cycle.value)
+
+    def sof_cycle(self, n):
+        """Cycle of the start-of-frame transfer of queued frame ``n`` (one of
+        the last two started), or None."""
+        for cyc, f in (("sof_cycle", "sof_file"), ("sof_cycle_prev", "sof_file_prev")):
+            if int(getattr(self.dut, f).value) == n:
+                return int(getattr(self.dut, cyc).value)
+        return None
 
     async def read_result(self):
-        """The PS's read of a frame's result (after its interrupt)."""
-        res = await self.runner.run(driver.read_result())
-        self.irq_log.append((self.t_irq, drawn_box(res)))
-        return res
+        """The PS's read of a frame's result (after its interrupts); also
+        returns the cycle of its position interrupt."""
+        res = await self.runner.run(driver.read_position())
+        t_pos = self.t_irq
+        await self.runner.run(driver.read_done(res))
+        self.irq_log.append((t_pos, drawn_box(res)))
+        return res, t_pos
 
 
 async def ps_initialise(tb, params, frame0, x0, y0, box_w, box_h, init_cfg):
@@ -170,19 +184,30 @@ async def check_video(tb, frames, checked, init_box):
 
 
 async def track(tb, model, frames, params):
-    """Frames 1.. through the RTL and the model; returns the per-frame records."""
+    """Frames 1.. through the RTL and the model; returns the per-frame
+    records, each with the position latency the bench measured from the
+    input's and the interrupt's cycles (``latency_tb``) beside LATENCY."""
+    first = len(tb.queue)    # queue index of frame 1
     for k in range(1, len(frames)):
         tb.push(frames[k])
     steps = []
+    fh, fw = frames[0].shape[:2]
     for k in range(1, len(frames)):
-        res = await tb.read_result()
+        cap, cap_k = model.pos, model.decim
+        res, t_pos = await tb.read_result()
         r = model.step(frames[k])
         steps.append(step_record(k, res, r))
+        t_sof = tb.sof_cycle(first + k - 1)
+        tb.dut._log.info("frame %d: start of frame at cycle %s, position interrupt at %d",
+                         k, t_sof, t_pos)
+        steps[-1]["latency_tb"] = (None if t_sof is None else
+                                   position_latency(t_sof, t_pos, cap, cap_k, params, fw, fh))
         ok = steps[-1]["match"]
         scale = 1.0 / params.psr_scale
-        tb.dut._log.info("frame %d: RTL (%d, %d) psr %.2f, model (%d, %d) psr %.2f, %d cycles%s",
-                         k, res.cx, res.cy, res.psr * scale, r.cx, r.cy, r.psr * scale,
-                         res.cycles, "" if ok else "  MISMATCH")
+        tb.dut._log.info("frame %d: RTL (%d, %d) psr %.2f, model (%d, %d) psr %.2f, %d cycles, "
+                         "latency %d (bench %s)%s", k, res.cx, res.cy, res.psr * scale, r.cx,
+                         r.cy, r.psr * scale, res.cycles, res.latency, steps[-1]["latency_tb"],
+                         "" if ok else "  MISMATCH")
     return steps
 
 
@@ -217,6 +242,7 @@ async def system_track(dut):
 
     steps = await track(tb, model, frames, params)
     mismatches = sum(not st["match"] for st in steps)
+    latency_errors = sum(st["latency_tb"] != st["latency"] for st in steps)
     # -- A, B and Hc after the last update, read back through the BRAM port
     coef_mismatch = None
     if P.get("check_coefs"):
@@ -241,6 +267,8 @@ async def system_track(dut):
     sink_errors = int(dut.sink_errors.value)
     result = dict(sequence=P["sequence"], width=P["width"], height=P["height"],
                   frames=len(frames), init=[x0, y0], steps=steps, mismatches=mismatches,
+                  latency_errors=latency_errors,
+                  position_latency_clocks=max(st["latency_tb"] or 0 for st in steps),
                   video_checked=checked, box_errors=box_errors, stalls=stalls,
                   sink_errors=sink_errors,
                   coef_mismatches=coef_mismatch,
@@ -250,6 +278,8 @@ async def system_track(dut):
                   sim_cycles=tb.cycles(), wall_s=time.perf_counter() - t_start)
     pathlib.Path(P["result"]).write_text(json.dumps(result, indent=1))
     assert mismatches == 0, f"{mismatches} frames differ from the model"
+    assert latency_errors == 0, (f"{latency_errors} frames' LATENCY differs from the bench's "
+                                 f"measure: {[(st['latency'], st['latency_tb']) for st in steps]}")
     assert not coef_mismatch, f"{coef_mismatch} A/B/Hc words differ from the model"
     assert box_errors in (0, None), f"{box_errors} output frames wrong"  # None: none checked
     assert stalls == 0, f"input tready fell for {stalls} clocks with no back-pressure"
@@ -300,7 +330,7 @@ async def system_server(dut):
     k = 1
     while _wait_file(d / f"frame_{k}.npy", stop=d / "done"):
         tb.push(np.load(d / f"frame_{k}.npy"))
-        res = await tb.read_result()
+        res, _ = await tb.read_result()
         _write_json(d / f"result_{k}.json", dict(res.as_dict(), stalls=int(dut.stalls.value)))
         for old in (f"in_{k - 1}.bin", f"out_{k - 1}.bin", f"frame_{k - 1}.npy"):
             (pathlib.Path.cwd() / old).unlink(missing_ok=True)

@@ -10,6 +10,7 @@ from amaranth import Module
 from amaranth.sim import Simulator
 
 from rtl.core import TrackerCore
+from rtl.stream.frontend import WIN_SEEN_DELAY
 from rtl.spec.params import FixedParams
 from rtl.stream.decim_model import decimate
 from rtl.stream.grey_model import grey_model
@@ -84,15 +85,31 @@ class CoreBench:
             await self.ctx.tick()
         raise AssertionError(f"timeout waiting for {sig}")
 
-    async def stream_big(self, items):
+    async def stream_big(self, items, win_last=None):
+        """The big window's cells, then ``big_done``; ``win_seen`` is raised
+        with item ``win_last`` (the tracking window's last cell). Returns the
+        clocks since that one."""
         c, d = self.ctx, self.dut
         await self.pulse(d.sof)
-        for it in items:
+        since = None
+        for i, it in enumerate(items):
             c.set(d.big.valid, 1)
             c.set(d.big.payload, it)
+            c.set(d.win_seen, int(i == win_last))
             await c.tick()
+            since = 1 if i == win_last else (None if since is None else since + 1)
         c.set(d.big.valid, 0)
+        c.set(d.win_seen, 0)
         await self.pulse(d.big_done)
+        return None if since is None else since + 1
+
+    async def wait_counting(self, sig, since, limit=400000):
+        """:meth:`wait`, returning ``since`` plus the clocks waited."""
+        for n in range(limit):
+            if self.ctx.get(sig):
+                return since + n
+            await self.ctx.tick()
+        raise AssertionError(f"timeout waiting for {sig}")
 
     async def read_coefs(self, p):
 
@@ -191,9 +208,22 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast, scale):
                 ctx.set(dut.coast_threshold, (1 << p.psr_width) - 1)
             px, py, pk = ctx.get(dut.pos_x), ctx.get(dut.pos_y), ctx.get(dut.pos_k)
             assert scale or pk == decim
-            await b.stream_big(big_items(grey(frames[k]), px, py, p, pk))
+            items = big_items(grey(frames[k]), px, py, p, pk)
+            # the tracking window's last in-frame cell (the centre W x H of the big window)
+            last = max(i for i, it in enumerate(items)
+                       if p.win_h // 2 <= it["row"] < 3 * p.win_h // 2
+                       and p.win_w // 2 <= it["col"] < 3 * p.win_w // 2)
+            since = await b.stream_big(items, last)
+            # the position is published, with its latency, before the update runs
+            since = await b.wait_counting(dut.ev_position, since)
+            await ctx.tick()
+            published = dict(pos=(ctx.get(dut.pos_x), ctx.get(dut.pos_y)), k=ctx.get(dut.pos_k),
+                             psr=ctx.get(dut.psr), size=(ctx.get(dut.size_w), ctx.get(dut.size_h)),
+                             latency=ctx.get(dut.latency), since=since + WIN_SEEN_DELAY,
+                             frame_done=ctx.get(dut.ev_frame_done))
+            after = await b.wait_counting(dut.ev_frame_done, 0)
             await b.wait(~dut.busy)
-            step = dict(pos=(ctx.get(dut.pos_x), ctx.get(dut.pos_y)), peak=ctx.get(dut.peak),
+            step = dict(published=published, publish_to_done=after,pos=(ctx.get(dut.pos_x), ctx.get(dut.pos_y)), peak=ctx.get(dut.peak),
                         psr=ctx.get(dut.psr), updated=ctx.get(dut.updated),
                         cycles=ctx.get(dut.cycles), coasting=ctx.get(dut.coasting),
                         velocity=(ctx.get(dut.vel_x), ctx.get(dut.vel_y)),
@@ -228,6 +258,13 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast, scale):
         assert r.coasting == (coast and k >= COAST_FROM)
         assert step["peak"] == r.peak and step["psr"] == r.psr, k
         assert step["updated"] == r.updated, k
+        pub = step["published"]
+        assert (pub["pos"], pub["k"], pub["psr"], pub["size"]) == \
+            (step["pos"], step["k"], step["psr"], step["size"]), (k, pub)
+        assert pub["latency"] == pub["since"], (k, pub)
+        # an update runs between the position and the frame's end (the update
+        # window through the FFT alone is 2 * W * H clocks)
+        assert (step["publish_to_done"] > 2 * p.win_w * p.win_h) == r.updated, (k, step)
         assert (step["k"], step["z"], step["n"], step["size"]) == (r.k, r.z, r.n, r.size), \
             (k, step["k"], step["z"], step["n"], step["size"], r.k, r.z, r.n, r.size)
         scaled_any |= r.n != 0

@@ -66,6 +66,11 @@ module tb_mosse #(
     output reg  [31:0] stalls = 0,
     output reg  [31:0] sink_errors = 0,
     output reg  [63:0] cycles = 0,
+    // the cycles of the last two start-of-frame transfers (and the input
+    // file each began), and of the last rise of irq
+    output reg  [63:0] sof_cycle = 0, output reg [63:0] sof_cycle_prev = 0,
+    output reg  [31:0] sof_file = 0, output reg [31:0] sof_file_prev = 0,
+    output reg  [63:0] irq_rise_cycle = 0,
     output reg  aclk = 1'b0,
     // the clock of cocotb's AXI masters and BRAM controllers: aclk while
     // ps_active, still otherwise, so that Python sleeps while video streams
@@ -93,6 +98,15 @@ module tb_mosse #(
     wire        s_tready;
     wire [95:0] m_tdata;
     wire        m_tvalid, m_tuser, m_tlast;
+    reg irq_q = 1'b0;
+    always @(posedge aclk) begin
+        irq_q <= irq;
+        if (irq && !irq_q) irq_rise_cycle <= cycles - 1;   // irq rose at the edge before
+        if (s_tvalid && s_tready && s_tuser) begin
+            sof_cycle <= cycles; sof_cycle_prev <= sof_cycle;
+            sof_file <= frames_in; sof_file_prev <= sof_file;
+        end
+    end
 
     mosse_tracker dut (
         .aclk(aclk), .aresetn(aresetn),
