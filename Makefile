@@ -67,6 +67,7 @@ bench: $(STAMP)
 	@mkdir -p build/bench
 	$(PY) -m sim.fft_sqnr --json build/bench/fft_sqnr.json
 	$(PY) -m sim.bench --out build/bench --docs docs/simulation.md --core-docs docs/core.md
+	$(PY) -m sim.steps --docs docs/core.md --json build/bench/steps.json
 
 synth: $(STAMP)
 	$(PY) -m rtl.flow.synth --out build/synth

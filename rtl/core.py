@@ -3,7 +3,9 @@
 position, A, B and Hc (paper Fig. 3 and 4, red and blue blocks), as one
 time-multiplexed datapath.
 
-Per captured frame (``big_done``), with ``operate`` set:
+Per captured frame, with ``operate`` set (from the arrival of the big-window
+rows the tracking passes read, or ``big_done``; ``docs/core.md``, "Position
+latency"):
 
 1. TRACK: the window reader replays the tracking window (the centre of the
    big window) twice into the preprocessor; its output runs through the 2-D
@@ -11,7 +13,8 @@ Per captured frame (``big_done``), with ``operate`` set:
    (``F * Hc``) straight back into the same FFT's input as an inverse
    block; the response leaves into the peak/PSR unit, which also reads the
    peak's neighbourhood back through the FFT's auxiliary port.
-2. The new position: ``clamp(position + wrapped displacement)`` if ``track``.
+2. The new position: ``clamp(position + wrapped displacement)`` if ``track``,
+   published (POSITION, the ``position`` interrupt, LATENCY) before the update.
 3. UPDATE (``update`` set and ``PSR >= PSR_THRESHOLD``, a threshold of 0
    always passes): the window at the new position, read from the same big
    window, preprocessed and transformed, feeds the update unit, which
@@ -241,6 +244,13 @@ class TrackerCore(wiring.Component):
         patch_pending = Signal()
         h_pending = Signal()     # h_from_ps waits for the core to be idle
         captured = Signal()      # a complete big window waits for processing
+        # early start (docs/core.md, "Position latency"): the tracking passes
+        # begin once the big-window rows they read have arrived; the update
+        # waits for the rest of the big window
+        win_ready = Signal()     # this capture's tracking rows have arrived
+        inflight = Signal()      # the frame in processing is still arriving
+        big_in = Signal()        # the frame in processing has arrived whole
+        big_cut = Signal()       # ... or was cut short (big_abort): no update
         new_x = Signal(signed(COORD))
         new_y = Signal(signed(COORD))
         z_upd = Signal.like(self.scale_z)    # the scale the update reads the window at
@@ -250,9 +260,20 @@ class TrackerCore(wiring.Component):
 
         with m.If(self.cmd_capture_patch):
             m.d.sync += [patch_pending.eq(1), self.patch_ready.eq(0)]
+        self._tracking_rows(m, row_in, win_ready, inflight)
+        # a whole or cut frame not started early is no early start any more
         with m.If(self.big_done):
-            m.d.sync += captured.eq(1)
-        with m.If(counting):
+            with m.If(inflight):
+                m.d.sync += [big_in.eq(1), inflight.eq(0)]
+            with m.Else():
+                m.d.sync += [captured.eq(1), win_ready.eq(0)]
+        with m.If(self.big_abort):
+            with m.If(inflight):
+                m.d.sync += [big_cut.eq(1), inflight.eq(0)]
+            with m.Else():
+                m.d.sync += win_ready.eq(0)
+        waiting = Signal()       # for the rest of the big window: not processing
+        with m.If(counting & ~waiting):
             m.d.sync += cyc.eq(cyc + 1)
         since_win = self._latency_counter(m)
 
@@ -302,11 +323,13 @@ class TrackerCore(wiring.Component):
                     start_reader(cap_x, cap_y, one, patch=1)
                     m.d.sync += [patch_idx.eq(0), captured.eq(0), patch_pending.eq(0)]
                     m.next = "P_COPY"
-                with m.Elif(captured & self.operate):
+                with m.Elif((captured | (win_ready & ~patch_pending)) & self.operate):
                     start_reader(cap_x, cap_y, self.scale_z)
                     m.d.comb += sc["start"].eq(1)
+                    whole = captured | self.big_done
                     m.d.sync += [in_sel.eq(0), out_sel.eq(OUT_CMUL), captured.eq(0), cyc.eq(0),
-                                 counting.eq(1)]
+                                 counting.eq(1), win_ready.eq(0), big_in.eq(whole),
+                                 inflight.eq(~whole), big_cut.eq(0)]
                     m.next = "T_READ2"
                 with m.Elif(captured):
                     m.d.sync += captured.eq(0)     # nothing to do with this frame
@@ -358,11 +381,19 @@ class TrackerCore(wiring.Component):
                 self._renormalise(m, z_upd, cap_k, pos_k)
                 m.d.comb += self.ev_position.eq(1)
                 with m.If(do_update):
+                    m.next = "U_BIG"
+                with m.Else():
+                    m.next = "FINISH"
+            with m.State("U_BIG"):
+                # the update window may lie anywhere in the big window
+                m.d.comb += waiting.eq(~big_in)
+                with m.If(big_in):
                     m.d.sync += [in_sel.eq(0), out_sel.eq(OUT_UPD)]
                     m.d.comb += up.start_update.eq(1)
                     start_reader(new_x, new_y, z_upd)
                     m.next = "U_READ2"
-                with m.Else():
+                with m.Elif(big_cut):
+                    m.d.sync += do_update.eq(0)
                     m.next = "FINISH"
             with m.State("U_READ2"):
                 with m.If(~rd.busy):
@@ -392,6 +423,9 @@ class TrackerCore(wiring.Component):
                 m.d.sync += [self.updated.eq(do_update), self.cycles.eq(cyc), counting.eq(0)]
                 m.d.comb += self.ev_frame_done.eq(1)
                 m.next = "IDLE"
+        # what the step table reads in simulation (sim/steps.py); drives nothing
+        self.probe = {"state": seq.state, "encoding": dict(seq.encoding), "in_sel": in_sel,
+                      "out_sel": out_sel, "waiting": waiting}
         # a command sent while busy is kept (set after the FSM: a new one
         # wins over the start of the previous one in the same clock)
         with m.If(self.cmd_h_from_ps):
@@ -444,6 +478,25 @@ class TrackerCore(wiring.Component):
             v.eq(((c >> k) << k) + ((t + (last << (f - 1)) + (1 << (f - 1))) >> f)),
         ]
         return v
+
+    def _tracking_rows(self, m, row, win_ready, inflight):
+        """``win_ready`` once the big-window rows the tracking passes read
+        have arrived: every sample of a pass at ``z <= ONE * (1 + step)``
+        lies within ``H/2 * (1 + step)`` cell rows of the centre (big row
+        ``H``), its bilinear neighbour one row further, so rows up to
+        ``3H/2 + (H * step >> (STEP_FRAC + 1))`` suffice: the first cell of
+        a later row starts the frame. A frame whose big window ends above
+        that row starts at ``big_done``. Cleared at every capture's first
+        cell; the rows after it of a frame already started (``inflight``)
+        leave it alone."""
+        H = self.params.win_h
+        last = Signal(range(2 * H + 1), name="track_rows_last")
+        m.d.comb += last.eq(3 * H // 2 + ((H * self.scale_step) >> (SCALE_STEP_FRAC + 1)))
+        with m.If(self.big.valid):
+            with m.If(self.big.payload.first):
+                m.d.sync += win_ready.eq(0)
+            with m.Elif((row > last) & ~inflight):
+                m.d.sync += win_ready.eq(1)
 
     def _latency_counter(self, m):
         """Clocks since the captured frame's last tracking-window pixel

@@ -15,7 +15,7 @@ import json
 
 import numpy as np
 
-from rtl.cmul_model import cmul_model
+from rtl.cmul_model import cmul_model, expand_half
 from rtl.fft.model import fft2d
 from rtl.spec.gauss import gauss_spectrum
 from rtl.spec.params import FixedParams
@@ -26,11 +26,42 @@ from sw_ps.float_ref import fft_scaled, filter_from_ab, preprocess_float, psr_fl
 from sw_ps.init import dequantise, init_filter
 from .model import FixedTracker
 
-__all__ = ["measure"]
+__all__ = ["measure", "STAGES"]
+
+#: The stages of the error budget (:func:`measure`'s ``budget``): each one
+#: alone in fixed point, the others in float64, as its error in the response.
+STAGES = ("preprocessing", "forward FFT", "filter Hc", "product and inverse FFT")
 
 
 def _deq(a, frac):
     return dequantise(a, frac)
+
+
+def _budget(out, p, r_f, r_q, x_q, fr, fi, trk, F_f, H_f):
+    """One frame's error budget: the response error of each stage alone
+    (the stage in fixed point, what comes before and after it in float64 on
+    the fixed stage's output), the tie margin (float response: the peak
+    less the second largest value anywhere, the gap the whole chain's error
+    must stay inside for the peak not to move) and that margin over the
+    whole chain's largest response error."""
+    x_d = x_q / 2.0 ** p.fft_frac
+    F_d = (fr + 1j * fi) / 2.0 ** p.fft_frac
+    hr, hi = expand_half(trk.h_re, trk.h_im, p)
+    H_d = _deq(hr, p.h_frac) + 1j * _deq(hi, p.h_frac)
+    pr, pi, _ = cmul_model(fr, fi, trk.h_re, trk.h_im, p)
+    rr, _, _ = fft2d(pr, pi, p, inverse=True)
+    errs = {
+        "preprocessing": response_float(fft_scaled(x_d, p), H_f, p) - r_f,
+        "forward FFT": response_float(F_d, H_f, p) - response_float(fft_scaled(x_d, p), H_f, p),
+        "filter Hc": response_float(F_f, H_d, p) - r_f,
+        "product and inverse FFT": rr / 2.0 ** p.fft_frac - response_float(F_d, H_d, p),
+    }
+    for st, e in errs.items():
+        out["budget"][st] = max(out["budget"][st], float(np.abs(e).max()))
+    top = np.sort(r_f.ravel())[-2:]
+    margin = float(top[1] - top[0])
+    out["tie_margin"].append(margin)
+    out["tie_ratio"].append(margin / max(float(np.abs(r_q - r_f).max()), 1e-300))
 
 
 def measure(scene, frames=20, params=None):
@@ -53,7 +84,8 @@ def measure(scene, frames=20, params=None):
     eta = 2.0 ** -p.eta_shift
     out = dict(pre_max_abs=0.0, fft_max_abs=0.0, h_rel_median=[], h_rel_p99=[],
                h_sae=[], resp_sae=[], resp_max_abs=0.0, psr_rel=0.0, a_rel_max=0.0,
-               b_rel_max=0.0, peak_index_mismatches=0)
+               b_rel_max=0.0, peak_index_mismatches=0, tie_margin=[], tie_ratio=[],
+               budget={st: 0.0 for st in STAGES})
 
     def h_err(hr, hi, a, b):
         hf = filter_from_ab(a, b, p)[:, :hw]
@@ -81,6 +113,7 @@ def measure(scene, frames=20, params=None):
         rr, _, _ = fft2d(pr, pi, p, inverse=True)
         r_f = response_float(F_f, filter_from_ab(a_f, b_f, p), p)
         r_q = rr / 2.0 ** p.fft_frac
+        _budget(out, p, r_f, r_q, x_q, fr, fi, trk, F_f, filter_from_ab(a_f, b_f, p))
         out["resp_sae"].append(float(np.abs(r_q - r_f).sum()))
         out["resp_max_abs"] = max(out["resp_max_abs"], float(np.abs(r_q - r_f).max()))
         py, px, peak = peak_model(rr)
@@ -105,6 +138,8 @@ def measure(scene, frames=20, params=None):
     res = dict(out)
     for key in ("h_rel_median", "h_rel_p99", "h_sae"):
         res[key] = max(out[key])
+    res["tie_margin"] = min(out["tie_margin"])
+    res["tie_ratio"] = min(out["tie_ratio"])
     res["resp_sae_mean"] = float(np.mean(out["resp_sae"]))
     res["resp_sae"] = max(out["resp_sae"])
     res["frames"] = min(frames, len(scene))
@@ -119,11 +154,17 @@ def main(argv=None):
     ap.add_argument("--width", type=int, default=3840)
     ap.add_argument("--height", type=int, default=2160)
     ap.add_argument("--twiddle-width", type=int, default=None)
+    ap.add_argument("--otb", metavar="DIR", help="a real sequence's folder (OTB layout) instead "
+                    "of --sequence")
     a = ap.parse_args(argv)
     p = FixedParams()
     if a.twiddle_width:
         p = p.replace(twiddle_width=a.twiddle_width)
-    scene = get_scene(a.sequence, width=a.width, height=a.height, frames=a.frames)
+    if a.otb:
+        from .otb import OtbSequence
+        scene = OtbSequence(a.otb, max_frames=a.frames)
+    else:
+        scene = get_scene(a.sequence, width=a.width, height=a.height, frames=a.frames)
     r = measure(scene, a.frames, p)
     print(json.dumps(r, indent=2))
     return r

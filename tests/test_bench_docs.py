@@ -58,3 +58,5 @@ def test_docs_have_the_blocks():
     assert text.count(bench.BEGIN) == 1 and text.count(bench.END) == 1
     text = (docs / "core.md").read_text()
     assert text.count(bench.FRAME_BEGIN) == 1 and text.count(bench.FRAME_END) == 1
+    from sim import steps
+    assert text.count(steps.BEGIN) == 1 and text.count(steps.END) == 1

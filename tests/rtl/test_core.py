@@ -100,6 +100,8 @@ class CoreBench:
             since = 1 if i == win_last else (None if since is None else since + 1)
         c.set(d.big.valid, 0)
         c.set(d.win_seen, 0)
+        # the tracking passes start once their rows are in, before big_done
+        self.early = bool(c.get(d.busy))
         await self.pulse(d.big_done)
         return None if since is None else since + 1
 
@@ -203,7 +205,7 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast, scale):
         ctx.set(dut.track, 1)
         ctx.set(dut.update, 1)
         for k in range(1, len(frames)):
-            assert ctx.get(dut.capture)
+            assert ctx.get(dut.capture), k
             if coast and k == COAST_FROM:
                 ctx.set(dut.coast_threshold, (1 << p.psr_width) - 1)
             px, py, pk = ctx.get(dut.pos_x), ctx.get(dut.pos_y), ctx.get(dut.pos_k)
@@ -223,7 +225,7 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast, scale):
                              frame_done=ctx.get(dut.ev_frame_done))
             after = await b.wait_counting(dut.ev_frame_done, 0)
             await b.wait(~dut.busy)
-            step = dict(published=published, publish_to_done=after,pos=(ctx.get(dut.pos_x), ctx.get(dut.pos_y)), peak=ctx.get(dut.peak),
+            step = dict(published=published, publish_to_done=after, early=b.early,pos=(ctx.get(dut.pos_x), ctx.get(dut.pos_y)), peak=ctx.get(dut.peak),
                         psr=ctx.get(dut.psr), updated=ctx.get(dut.updated),
                         cycles=ctx.get(dut.cycles), coasting=ctx.get(dut.coasting),
                         velocity=(ctx.get(dut.vel_x), ctx.get(dut.vel_y)),
@@ -279,6 +281,8 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast, scale):
     # coasting): none
     assert updated_any == (gate == 0.0)
     assert skipped_any == (gate > 0.0 or coast)
+    # the tracking passes started before the big window was whole
+    assert any(st["early"] for st in log["steps"])
     # the scale search moved the scale and, across a cell size, the step
     assert scaled_any == bool(scale) and decim_moved == bool(scale)
     if coast:
