@@ -25,7 +25,6 @@ The filter state is kept per channel, ``(channels, win_h, win_w)``, for
 either setting; with one channel the arithmetic is the single-channel one.
 """
 
-import cv2
 import numpy as np
 
 from rtl.spec.params import FixedParams
@@ -35,14 +34,14 @@ from rtl.scale_model import allowed, big_bounds, choose, corners, one
 from rtl.stream.decim_model import cell_pixel_index, cell_pixels, check_decim
 from rtl.stream.window_model import clamp_position, extract_window
 from sw_ps.frames import box_at, box_centre, check_box, check_frame
-from .float_ref import (fft_scaled, filter_from_ab, gauss_canvas, gauss_spectrum,
+from .float_ref import (fft_scaled, filter_from_ab, gauss_spectrum,
                         gradient_magnitude, preprocess_float, psr_float, response_channels,
                         standardise_float)
 from rtl.spec.regmap import (COAST_RATE_RESET, COAST_RATE_WIDTH, SCALE_LIMIT_RESET,
                               SCALE_STEP_FRAC)
-from .init import InitConfig, box_sampling_step, init_from_grey
+from .init import InitConfig, box_sampling_step, init_from_features, init_from_grey
 
-__all__ = ["FloatTracker", "FloatStep", "GREY_MODES", "CHANNELS", "init_from_features"]
+__all__ = ["FloatTracker", "FloatStep", "GREY_MODES", "CHANNELS"]
 
 #: The grey a :class:`FloatTracker` works on: the fixed model's rounded
 #: integer grey, or the same weighted sum unrounded.
@@ -50,52 +49,6 @@ GREY_MODES = ("fixed", "exact")
 #: The feature channels a :class:`FloatTracker` can use: 1, the grey;
 #: 2, the grey and its gradient magnitude.
 CHANNELS = (1, 2)
-
-
-def init_from_features(grey, features, params, config):
-    """:func:`sw_ps.init.init_from_grey` for any feature channels.
-
-    The same augmentation (``config.warps``, the same warps of the patch and
-    of the Gaussian canvas, the centre window cut and rolled), with the
-    preprocessed single channel replaced by ``features`` of the warped
-    window: ``A_c`` is the mean of ``G_i conj(F_ic)``, the one ``B`` the
-    mean of ``sum_c F_ic conj(F_ic)``.
-
-    Parameters
-    ----------
-    grey : numpy.ndarray
-        float64 patch in 8-bit units, shape ``(patch_h, patch_w)``.
-    features : callable
-        ``features(window) -> (C, win_h, win_w)`` preprocessed channels of a
-        ``(win_h, win_w)`` grey window.
-    params : FixedParams
-    config : InitConfig
-
-    Returns
-    -------
-    a : numpy.ndarray
-        complex, ``(C, win_h, win_w)``.
-    b : numpy.ndarray
-        real, ``(win_h, win_w)``.
-    """
-    ph, pw = params.patch_h, params.patch_w
-    W, H = params.win_w, params.win_h
-    oy, ox = (ph - H) // 2, (pw - W) // 2
-    src = np.asarray(grey, dtype=np.float64)
-    canvas = gauss_canvas(params, ph, pw)
-    gshift = float(1 << params.gauss_shift)
-    a, b = 0.0, 0.0
-    for m in config.warps((pw / 2.0, ph / 2.0)):
-        img = cv2.warpAffine(src, m, (pw, ph), flags=cv2.INTER_LINEAR,
-                             borderMode=cv2.BORDER_REFLECT)
-        gw = cv2.warpAffine(canvas, m, (pw, ph), flags=cv2.INTER_LINEAR,
-                            borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
-        f = fft_scaled(features(img[oy:oy + H, ox:ox + W]), params)
-        g = np.roll(gw[oy:oy + H, ox:ox + W], (-(H // 2), -(W // 2)), axis=(0, 1))
-        a = a + np.fft.fft2(g) / gshift * np.conj(f)
-        b = b + np.sum(np.real(f * np.conj(f)), axis=0)
-    n = float(config.n_samples)
-    return a / n, b / n
 
 
 class FloatStep:

@@ -33,7 +33,7 @@ from rtl.spec.params import FixedParams
 from rtl.stream.grey_model import check_grey, grey_units
 from .float_ref import fft_scaled, gauss_canvas, preprocess_float
 
-__all__ = ["InitConfig", "init_filter", "init_from_grey", "quantise", "quantise_ab",
+__all__ = ["InitConfig", "init_filter", "init_from_grey", "init_from_features", "quantise", "quantise_ab",
            "dequantise", "sampling_step", "box_sampling_step",
            "WINDOW_PER_TARGET"]
 
@@ -140,6 +140,37 @@ def init_from_grey(grey, params=None, config=None):
     the float reference's unrounded grey, or an integer patch already
     scaled by :func:`rtl.stream.grey_model.grey_units`."""
     params = params or FixedParams()
+    a, b = init_from_features(grey, lambda w: preprocess_float(w, params)[None], params, config)
+    return a[0], b
+
+
+def init_from_features(grey, features, params=None, config=None):
+    """:func:`init_from_grey` for any feature channels.
+
+    The same augmentation (``config.warps``: the same warps of the patch and
+    of the Gaussian canvas, the centre window cut and rolled), with the
+    preprocessed window replaced by ``features`` of the warped window:
+    ``A_c`` is the mean of ``G_i conj(F_ic)``, the one ``B`` the mean of
+    ``sum_c F_ic conj(F_ic)``.
+
+    Parameters
+    ----------
+    grey : numpy.ndarray
+        float64 patch in 8-bit units, shape ``(patch_h, patch_w)``.
+    features : callable
+        ``features(window) -> (C, win_h, win_w)`` preprocessed channels of a
+        ``(win_h, win_w)`` grey window.
+    params : FixedParams
+    config : InitConfig
+
+    Returns
+    -------
+    a : numpy.ndarray
+        complex, ``(C, win_h, win_w)``.
+    b : numpy.ndarray
+        real, ``(win_h, win_w)``.
+    """
+    params = params or FixedParams()
     config = config or InitConfig()
     _check_shape(grey, params)
     ph, pw = params.patch_h, params.patch_w
@@ -148,19 +179,16 @@ def init_from_grey(grey, params=None, config=None):
     src = np.asarray(grey, dtype=np.float64)
     canvas = gauss_canvas(params, ph, pw)
     gshift = float(1 << params.gauss_shift)
-    a = np.zeros((H, W), dtype=np.complex128)
-    b = np.zeros((H, W), dtype=np.float64)
+    a, b = 0.0, 0.0
     for m in config.warps((pw / 2.0, ph / 2.0)):
         img = cv2.warpAffine(src, m, (pw, ph), flags=cv2.INTER_LINEAR,
                              borderMode=cv2.BORDER_REFLECT)
         gw = cv2.warpAffine(canvas, m, (pw, ph), flags=cv2.INTER_LINEAR,
                             borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
-        x = preprocess_float(img[oy:oy + H, ox:ox + W], params)
+        f = fft_scaled(features(img[oy:oy + H, ox:ox + W]), params)
         g = np.roll(gw[oy:oy + H, ox:ox + W], (-(H // 2), -(W // 2)), axis=(0, 1))
-        f = fft_scaled(x, params)
-        gg = np.fft.fft2(g) / gshift
-        a += gg * np.conj(f)
-        b += np.real(f * np.conj(f))
+        a = a + np.fft.fft2(g) / gshift * np.conj(f)
+        b = b + np.sum(np.real(f * np.conj(f)), axis=0)
     n = float(config.n_samples)
     return a / n, b / n
 

@@ -15,8 +15,8 @@ from sim.metrics import evaluate
 from sim.scenes import Scene, easy_suite
 from sw_ps.float_ref import (fft_scaled, gradient_magnitude, preprocess_float,
                              response_channels, response_float)
-from sw_ps.float_tracker import FloatTracker, init_from_features
-from sw_ps.init import InitConfig, init_from_grey
+from sw_ps.float_tracker import FloatTracker
+from sw_ps.init import InitConfig, init_from_features, init_from_grey
 
 #: The eval's settings (sim.eval.protocol.TRACKER_SETTINGS), so that the
 #: scale search and the occlusion hold are exercised too.
@@ -111,18 +111,19 @@ def test_gradient_of_a_ramp_is_constant():
     assert g[0, 0] == 2.5 and g[0, 3] == 3.5 and g[2, 0] == 4.0
 
 
-def test_feature_init_with_the_grey_alone_is_init_from_grey():
-    """init_from_features repeats the PS's augmentation exactly: with the
-    grey channel only it gives init_from_grey's A and B."""
+def test_feature_init_channels_share_one_b():
+    """init_from_features with the same channel twice: each A_c is
+    init_from_grey's A, the one B twice its B (B sums the channels)."""
     p = FixedParams()
     rng = np.random.default_rng(11)
     patch = rng.uniform(0, 255, (p.patch_h, p.patch_w))
     cfg = InitConfig(n_samples=6, seed=3)
     a1, b1 = init_from_grey(patch, p, cfg)
-    a, b = init_from_features(patch, lambda w: preprocess_float(w, p)[None], p, cfg)
-    assert a.shape == (1, p.win_h, p.win_w) and b.shape == b1.shape
+    a, b = init_from_features(patch, lambda w: np.stack([preprocess_float(w, p)] * 2), p, cfg)
+    assert a.shape == (2, p.win_h, p.win_w) and b.shape == b1.shape
     np.testing.assert_allclose(a[0], a1, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(b, b1, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(a[1], a1, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(b, 2 * b1, rtol=1e-12, atol=1e-15)
 
 
 def test_response_channels_is_the_sum_of_the_responses():
