@@ -70,7 +70,7 @@ bench: $(STAMP)
 	$(PY) -m sim.steps --docs docs/core.md --json build/bench/steps.json
 
 synth: $(STAMP)
-	$(PY) -m rtl.flow.synth --out build/synth
+	$(PY) -m rtl.flow.synth --out build/synth --docs docs/core.md
 
 verilog: $(STAMP)
 	$(PY) -m rtl.flow.build --out build/verilog

@@ -36,6 +36,7 @@ from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
 from .interfaces import BramPortSignature
+from .spec.memories import ram_attrs
 from .spec.params import FixedParams
 from .unused import mark_unused
 from rtl.spec.layout import PART_A_IM, PART_A_RE, PART_B, PART_H_IM, PART_H_RE, coef_aperture
@@ -110,7 +111,7 @@ class CoefStore(wiring.Component):
         block = self._refusal(m, ps, part, in_range)
         ps_data = {}
         for name, pnum, writable in PARTS:
-            mem = Memory(shape=p.coef_width, depth=n, init=[])
+            mem = Memory(shape=p.coef_width, depth=n, init=[], attrs=ram_attrs("coef"))
             m.submodules[f"mem_{name}"] = mem
             pl_r = mem.read_port()
             pl_w = mem.write_port()

@@ -48,6 +48,7 @@ from amaranth.lib.wiring import In, Out
 from .cmul import CorrelationMultiplier
 from .coef_store import CoefStore
 from .fft.fft2d import FFT2D
+from .spec.memories import ram_attrs
 from .spec.params import X_WIDTH, Y_WIDTH, FixedParams
 from .spec.regmap import (COAST_RATE_WIDTH, DECIM_WIDTH, SCALE_LIMIT_WIDTH, SCALE_MARGIN_FRAC,
                           SCALE_MARGIN_WIDTH, SCALE_STEP_FRAC, SCALE_STEP_WIDTH, SIZE_FRAC,
@@ -175,7 +176,8 @@ class TrackerCore(wiring.Component):
         col_in, row_in = self.big.payload.col, self.big.payload.row
         m.d.comb += self.big.ready.eq(1)
         for b in range(4):
-            bank = Memory(shape=p.grey_bits, depth=p.big_w * p.big_h // 4, init=[])
+            bank = Memory(shape=p.grey_bits, depth=p.big_w * p.big_h // 4, init=[],
+                          attrs=ram_attrs("big_window"))
             m.submodules[f"big{b}"] = bank
             bw = bank.write_port()
             br = bank.read_port()

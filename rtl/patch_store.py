@@ -12,6 +12,7 @@ from amaranth.lib.wiring import In
 
 from .interfaces import BramPortSignature
 from .spec.layout import WORD_BYTES, patch_aperture, patch_pixels_per_word, patch_word_count
+from .spec.memories import ram_attrs
 from .spec.params import FixedParams, ilog2
 from .unused import mark_unused
 
@@ -63,7 +64,7 @@ class PatchStore(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         gb, ppw = self.params.grey_bits, self._ppw
-        mem = Memory(shape=ppw * gb, depth=self._words, init=[])
+        mem = Memory(shape=ppw * gb, depth=self._words, init=[], attrs=ram_attrs("patch"))
         m.submodules.mem = mem
         wp = mem.write_port(granularity=gb)
         lane_bits = ilog2(ppw)

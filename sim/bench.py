@@ -135,14 +135,8 @@ def frame_block(res):
 
 def replace_block(path, block, begin=BEGIN, end=END):
     """Replace the text from ``begin`` to ``end`` in file ``path`` by ``block``."""
-    from rtl.flow.tools import write_if_changed
-    path = pathlib.Path(path)
-    text = path.read_text()
-    if text.count(begin) != 1 or text.count(end) != 1 or text.index(begin) > text.index(end):
-        raise ValueError(f"{path} must hold the markers {begin} ... {end} once, in that order")
-    head, rest = text.split(begin)
-    tail = rest.split(end)[1]
-    return write_if_changed(path, head + block + tail)
+    from rtl.flow.tools import replace_block as replace
+    return replace(path, block, begin, end)
 
 
 def main(argv=None):

@@ -34,6 +34,7 @@ from amaranth.lib import fifo, stream, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
+from ..spec.memories import ram_attrs
 from ..spec.params import ilog2, is_pow2
 from .model import fft2d as fft2d_model
 from .r22sdf import R22SDF, fft_layout
@@ -152,7 +153,7 @@ class FFT2D(wiring.Component):
             cc = cr
         shared = cc is cr
 
-        mem = Memory(shape=2 * w, depth=n, init=[])
+        mem = Memory(shape=2 * w, depth=n, init=[], attrs=ram_attrs("fft_work"))
         m.submodules.mem = mem
         wp = mem.write_port()
         rp = mem.read_port()   # non-transparent

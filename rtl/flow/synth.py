@@ -29,7 +29,7 @@ import sys
 import time
 
 from .build import emit_verilog
-from .tools import yosys
+from .tools import replace_block, yosys
 
 __all__ = ["DESIGNS", "synthesise", "count_cells", "main"]
 
@@ -89,6 +89,8 @@ def count_cells(cells):
         lutram=lutram,
         ff=get(FF_CELLS),
         bram36=get(("RAMB36E2",)) + 0.5 * get(("RAMB18E2",)),
+        # UltraRAM, counted apart from block RAM (rtl/spec/memories.py)
+        uram=get(("URAM288",)),
         dsp=get(("DSP48E2",)),
         carry8=get(("CARRY8",)),
     )
@@ -125,6 +127,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="build/synth")
     ap.add_argument("designs", nargs="*", help=f"subset of {sorted(DESIGNS)}")
+    ap.add_argument("--docs", help="Markdown file whose make-synth block is rewritten "
+                    "(needs every design's figures)")
     a = ap.parse_args(argv)
     names = a.designs or list(DESIGNS)
     unknown = [n for n in names if n not in DESIGNS]
@@ -142,11 +146,46 @@ def main(argv=None):
         results[name] = res
         path.write_text(json.dumps(results, indent=2))
         print(f"  {name}: {res['lut']} LUT ({res['srl']} SRL), {res['ff']} FF, "
-              f"{res['bram36']} BRAM36, {res['dsp']} DSP  [{res['seconds']} s]", flush=True)
+              f"{res['bram36']} BRAM36, {res['uram']} URAM288, {res['dsp']} DSP  "
+              f"[{res['seconds']} s]", flush=True)
     print(f"wrote {path}  (Yosys synth_xilinx -family xcup -nolutram; Yosys is not Vivado)")
     if "mosse_tracker" in results:
         print_table_ii(results["mosse_tracker"])
+    if a.docs:
+        missing = [n for n in DESIGNS if n not in results]
+        if missing:
+            raise SystemExit(f"--docs needs every design: {missing} not synthesised")
+        replace_block(a.docs, docs_block(results), BEGIN, END)
+        print(f"wrote the resource tables into {a.docs}")
     return results
+
+
+#: The markers of the generated block in ``docs/core.md``.
+BEGIN, END = "<!-- make synth: begin -->", "<!-- make synth: end -->"
+
+
+def _n(v):
+    return f"{v:,}".replace(",", " ")
+
+
+def docs_block(results):
+    """The Markdown of the resource tables: the whole design beside the
+    paper's Table II, then per block."""
+    ours = results["mosse_tracker"]
+    rows = ["| resource | paper, MOSSE module | mosse4k, whole PL design | ratio |",
+            "|---|---|---|---|"]
+    for k, name in (("lut", "LUT"), ("ff", "FF"), ("bram36", "BRAM (36 Kb)"), ("dsp", "DSP")):
+        extra = f" ({_n(ours['srl'])} of them SRL)" if k == "lut" else ""
+        rows.append(f"| {name} | {_n(PAPER_MOSSE[k])} | {_n(ours[k])}{extra} | "
+                    f"{ours[k] / PAPER_MOSSE[k]:.2f} |")
+    rows.append(f"| UltraRAM (URAM288, counted apart) | - | {ours['uram']} | |")
+    rows += ["", "Where it goes (Yosys, per block):", "",
+             "| block | LUT | FF | BRAM36 | URAM288 | DSP |", "|---|---|---|---|---|---|"]
+    for name, (_, what) in DESIGNS.items():
+        r = results[name]
+        rows.append(f"| `{name}`: {what} | {_n(r['lut'])} | {_n(r['ff'])} | {r['bram36']} | "
+                    f"{r['uram']} | {r['dsp']} |")
+    return "\n".join([BEGIN, "", *rows, "", END])
 
 
 #: The paper's Table II, MOSSE module (Vivado, post-place, XCZU7EV).
@@ -163,6 +202,7 @@ def print_table_ii(ours):
     for k, name in (("lut", "LUT"), ("ff", "FF"), ("bram36", "BRAM36"), ("dsp", "DSP")):
         p, o = PAPER_MOSSE[k], ours[k]
         print(f"{name:10s} {p:>10} {o:>10} {o / p:8.2f}")
+    print(f"{'URAM288':10s} {'-':>10} {ours['uram']:>10}   (counted apart; the XCZU7EV has 96)")
 
 
 if __name__ == "__main__":

@@ -13,7 +13,8 @@ import pathlib
 import shutil
 import sys
 
-__all__ = ["SIMULATORS", "yosys", "verilator_env", "tool_env", "have_simulator", "write_if_changed"]
+__all__ = ["SIMULATORS", "yosys", "verilator_env", "tool_env", "have_simulator", "write_if_changed",
+           "replace_block"]
 
 SIMULATORS = ("icarus", "verilator")
 
@@ -74,6 +75,19 @@ def write_if_changed(path, text):
     if not path.exists() or path.read_text() != text:
         path.write_text(text)
     return path
+
+
+def replace_block(path, block, begin, end):
+    """Replace the text from marker ``begin`` to marker ``end`` in file
+    ``path`` by ``block`` (a generated part of a document); ``ValueError``
+    unless the file holds each marker once, in that order."""
+    path = pathlib.Path(path)
+    text = path.read_text()
+    if text.count(begin) != 1 or text.count(end) != 1 or text.index(begin) > text.index(end):
+        raise ValueError(f"{path} must hold the markers {begin} ... {end} once, in that order")
+    head, rest = text.split(begin)
+    tail = rest.split(end)[1]
+    return write_if_changed(path, head + block + tail)
 
 
 def main(argv=None):
