@@ -188,6 +188,9 @@ class FFT2D(wiring.Component):
         ]
         with m.If(core_in_from_input):
             m.d.comb += [
+                # between the rows of a block the next row pushes the last
+                # one out: no phantom transform (a slow input, e.g. F*Hc)
+                cr.hold.eq(in_active),
                 cr.i.valid.eq(self.i.valid & may_take),
                 self.i.ready.eq(cr.i.ready & may_take),
                 cr.i.payload.re.eq(self.i.payload.re),

@@ -15,7 +15,7 @@ transform must arrive in order; a gap inside a transform simply pauses the
 pipeline (``i.ready`` stays high, nothing moves until the next sample). When
 the input is idle at a boundary while outputs are still inside, the core runs
 one phantom transform (``N`` slots, ``i.ready`` low meanwhile) to push them
-out. Output back-pressure (``o.ready`` low while ``o.valid``) pauses
+out, unless ``hold`` says more transforms follow. Output back-pressure (``o.ready`` low while ``o.valid``) pauses
 everything, input included.
 
 Delay lines of up to 32 entries are shift registers (SRL32 on UltraScale+);
@@ -90,6 +90,12 @@ class R22SDF(wiring.Component):
     o : Out(stream.Signature(fft_layout(width)))
     overflow, framing_error : Out(1), sticky
     clear : In(1)
+    hold : In(1)
+        More samples of the stream follow: at a transform boundary with no
+        input, wait for them instead of flushing (the next transform's
+        samples push the outputs out just as phantoms would, so a slow
+        stream of several transforms costs no phantom transform between
+        them). Low, the core flushes at every idle boundary.
     """
 
     def __init__(self, n=64, *, width=32, twiddle_width=18, scaling=None, rounding="convergent"):
@@ -119,6 +125,7 @@ class R22SDF(wiring.Component):
             "overflow": Out(1),
             "framing_error": Out(1),
             "clear": In(1),
+            "hold": In(1),
         })
 
     @property
@@ -296,7 +303,7 @@ class R22SDF(wiring.Component):
         out_real = y.real & warm & ~taken
         m.d.comb += [
             stall.eq(out_real & ~self.o.ready),
-            flush_start.eq((g == 0) & ~flush & ~self.i.valid & (inflight != 0)),
+            flush_start.eq((g == 0) & ~flush & ~self.i.valid & (inflight != 0) & ~self.hold),
             take_real.eq(self.i.valid & ~flush & ~stall),
             en.eq(~stall & (take_real | flush | flush_start)),
             self.i.ready.eq(~stall & ~flush),

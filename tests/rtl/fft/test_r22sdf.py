@@ -138,3 +138,53 @@ def test_output_is_bit_reversed_order(stream_sim):
 def test_bad_parameters(kw, match):
     with pytest.raises(ValueError, match=match):
         R22SDF(**kw)
+
+
+@pytest.mark.parametrize("hold", [0, 1])
+def test_hold_waits_for_the_next_transform(hold, rng):
+    """Two transforms with a long gap between them: with ``hold`` low the
+    core flushes the first with phantom transforms (``i.ready`` low for
+    ``n`` clocks of the gap or more); with it high the core waits, ``i.ready`` stays
+    high and the second transform pushes the first out. Both bit-exact."""
+    from amaranth.sim import Simulator
+    n, gap = 16, 80
+    dut = R22SDF(n, width=18, twiddle_width=14)
+    re = rng.integers(-2**17, 2**17, (2, n))
+    im = rng.integers(-2**17, 2**17, (2, n))
+    items = items_for(re, im)
+    log = {"out": [], "not_ready": 0, "out_in_gap": 0}
+
+    async def bench(ctx):
+        ctx.set(dut.o.ready, 1)
+        ctx.set(dut.hold, hold)
+        seq = items[:n] + [None] * gap + items[n:]
+        k = 0
+        while k < len(seq) or len(log["out"]) < 2 * n:
+            it = seq[k] if k < len(seq) else None
+            # the stream ends: nothing more follows, the core flushes
+            ctx.set(dut.hold, hold and k < len(seq))
+            ctx.set(dut.i.valid, it is not None)
+            if it is not None:
+                ctx.set(dut.i.payload, it)
+            if ctx.get(dut.o.valid):
+                p = ctx.get(dut.o.payload)
+                log["out"].append((p.re, p.im, p.first, p.last, p.inverse))
+                log["out_in_gap"] += n <= k < n + gap
+            if n <= k < n + gap:
+                log["not_ready"] += not ctx.get(dut.i.ready)
+            if it is None or ctx.get(dut.i.ready):
+                k += 1
+            await ctx.tick()
+            log["clocks"] = log.get("clocks", 0) + 1
+            assert log["clocks"] < 10 * len(seq), "stuck"
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+    check(dut, re, im, log["out"])
+    if hold:
+        assert log["not_ready"] == 0 and log["out_in_gap"] < n
+    else:
+        # whole phantom transforms until the last output has left
+        assert log["not_ready"] >= n and log["out_in_gap"] == n
