@@ -32,9 +32,10 @@ import json
 import pathlib
 import time
 
+from rtl.flow.tools import replace_block, thousands as _n
 from rtl.spec.timing import CLOCK_HZ, FRAME_CLOCKS_4K as FRAME_CLOCKS
 
-__all__ = ["main", "docs_block", "replace_block"]
+__all__ = ["main", "docs_block", "frame_block"]
 
 #: The markers of the generated block in ``docs/simulation.md``.
 BEGIN, END = "<!-- make bench: begin -->", "<!-- make bench: end -->"
@@ -87,11 +88,6 @@ def cocotb_stream_speed(lines=24, width=3840):
     return json.loads(res.read_text())["cycles_per_s"]
 
 
-def _n(v):
-    """``1 234 567``: thousands apart by a space, as in the rest of the docs."""
-    return f"{v:,}".replace(",", " ")
-
-
 def docs_block(res):
     """The Markdown of the generated block: the speed table and its ratios."""
     speeds = res["sim_cycles_per_s"]
@@ -131,12 +127,6 @@ def frame_block(res):
             f"(`LATENCY`, equal to the bench's own measure) | {_n(lat)} | "
             f"{res['position_latency_us']} us |"]
     return "\n".join([FRAME_BEGIN, "", *rows, "", FRAME_END])
-
-
-def replace_block(path, block, begin=BEGIN, end=END):
-    """Replace the text from ``begin`` to ``end`` in file ``path`` by ``block``."""
-    from rtl.flow.tools import replace_block as replace
-    return replace(path, block, begin, end)
 
 
 def main(argv=None):
@@ -219,7 +209,7 @@ def main(argv=None):
     if a.docs:
         if "icarus" not in speeds:
             raise SystemExit("--docs needs every path: drop --skip-icarus")
-        replace_block(a.docs, docs_block(res))
+        replace_block(a.docs, docs_block(res), BEGIN, END)
         print(f"wrote the speed table into {a.docs}")
     if a.core_docs:
         replace_block(a.core_docs, frame_block(res), FRAME_BEGIN, FRAME_END)

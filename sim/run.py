@@ -30,16 +30,13 @@ import numpy as np
 from rtl.spec.params import FixedParams
 from sw_ps.frames import box_at
 from .metrics import evaluate
+# make eval's tracker settings on every backend: make sim runs the tracker as it is evaluated
 from .eval.protocol import TRACKER_SETTINGS
 from .model import FixedTracker
 
 __all__ = ["run_model", "annotate", "plot_trajectory", "main"]
 
 BACKENDS = ("model", "verilator", "cocotb", "icarus")
-#: The tracker's registers on every backend: ``make eval``'s (PSR gate,
-#: occlusion hold, scale search), so that ``make sim`` runs the tracker as
-#: it is evaluated.
-TRACKER = TRACKER_SETTINGS
 #: The cocotb bench's simulator of each backend that runs through it.
 COCOTB_SIMULATORS = {"cocotb": "verilator", "icarus": "icarus"}
 
@@ -127,7 +124,7 @@ def run_model(scene, frames, progress=True):
     ``seconds`` (tracker time only) and ``last_frame``.
     """
     from tqdm import tqdm
-    trk = FixedTracker(**TRACKER)
+    trk = FixedTracker(**TRACKER_SETTINGS)
     f0 = scene.frame(0)
     trk.init(f0, scene.box(0))
     positions = [list(trk.pos)]
@@ -203,11 +200,11 @@ def main(argv=None):
         if a.backend == "verilator":
             from .cosim.cxx_run import run_rtl_cxx
             res = run_rtl_cxx(scene, frames, out=out, progress=not a.no_progress,
-                              tracker=TRACKER)
+                              tracker=TRACKER_SETTINGS)
         else:
             from .cosim.rtl_run import run_rtl
             res = run_rtl(scene, frames, simulator=COCOTB_SIMULATORS[a.backend], out=out,
-                          progress=not a.no_progress, tracker=TRACKER)
+                          progress=not a.no_progress, tracker=TRACKER_SETTINGS)
         mismatches = res["mismatches"]
         cycles = res["cycles_per_frame"]
         annotate_video(out / "video", scene, res["boxes"], out / "video.gif")

@@ -184,7 +184,7 @@ def main(argv=None):
         with open(a.json, "w") as f:
             json.dump(dict(rows=rows, cycles=cycles, scale_step=step), f, indent=1)
     if a.docs:
-        from sim.bench import replace_block
+        from rtl.flow.tools import replace_block
         replace_block(a.docs, "\n".join([BEGIN, "", table, "", END]), BEGIN, END)
         print(f"wrote the step table into {a.docs}")
     return rows

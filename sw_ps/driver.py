@@ -40,7 +40,8 @@ from .ops import (IRQ_CAUSES, BramRead, BramWrite, DriverError, FrameResult, Reg
 
 __all__ = ["modify_reg", "expect_irq", "check_config", "configure", "read_patch",
            "write_coefficients", "read_coefficients", "compute_ab", "capture_patch", "load_h",
-           "initialise", "start_tracking", "read_position", "read_done", "read_result", "recover", "psr_threshold_q",
+           "initialise", "start_tracking", "read_position", "read_done", "read_result",
+           "recover", "psr_threshold_q",
            "wait_idle", "recovery_action", "check_decim", "PsDriver", "COEF_PARTS", "RECOVERY", "ERROR_FLAGS"]
 
 #: Every part of the coefficient BRAM (A, B written by the PS; Hc by the PL).

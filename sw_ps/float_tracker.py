@@ -39,7 +39,7 @@ from .float_ref import (fft_scaled, filter_from_ab, gauss_spectrum,
                         standardise_float)
 from rtl.spec.regmap import (COAST_RATE_RESET, COAST_RATE_WIDTH, SCALE_LIMIT_RESET,
                               SCALE_STEP_FRAC)
-from .init import InitConfig, box_sampling_step, init_from_features, init_from_grey
+from .init import InitConfig, box_sampling_step, init_from_features
 
 __all__ = ["FloatTracker", "FloatStep", "GREY_MODES", "CHANNELS"]
 
@@ -202,12 +202,9 @@ class FloatTracker:
         # the patch in the grey of every other window: with "fixed" the one
         # the PL would hand to the PS
         patch = self._grey_window(frame, cx, cy, p.patch_w, p.patch_h)
-        if self.channels == 1:
-            # the PS's own initialisation, so that the reference is the PL's tracker
-            a, self.b = init_from_grey(patch, p, self.init_config)
-            self.a = a[None]
-        else:
-            self.a, self.b = init_from_features(patch, self._features, p, self.init_config)
+        # the PS's own augmentation (init_from_grey is its one-channel case),
+        # so that with one channel the reference is the PL's tracker
+        self.a, self.b = init_from_features(patch, self._features, p, self.init_config)
         self._set_filter()
         return self
 

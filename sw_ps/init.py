@@ -33,7 +33,8 @@ from rtl.spec.params import FixedParams
 from rtl.stream.grey_model import check_grey, grey_units
 from .float_ref import fft_scaled, gauss_canvas, preprocess_float
 
-__all__ = ["InitConfig", "init_filter", "init_from_grey", "init_from_features", "quantise", "quantise_ab",
+__all__ = ["InitConfig", "init_filter", "init_from_grey", "init_from_features", "quantise",
+           "quantise_ab",
            "dequantise", "sampling_step", "box_sampling_step",
            "WINDOW_PER_TARGET"]
 

@@ -4,6 +4,7 @@ written between markers, and a file without them is refused."""
 
 import pytest
 
+from rtl.flow.tools import replace_block
 from sim import bench
 
 RES = {
@@ -21,7 +22,7 @@ RES = {
 def test_block_replaced_between_markers(tmp_path):
     doc = tmp_path / "sim.md"
     doc.write_text(f"head\n{bench.BEGIN}\nold table\n{bench.END}\ntail\n")
-    bench.replace_block(doc, bench.docs_block(RES))
+    replace_block(doc, bench.docs_block(RES), bench.BEGIN, bench.END)
     text = doc.read_text()
     assert text.startswith("head\n") and text.endswith("\ntail\n") and "old table" not in text
     assert "| 1 200 000 | 2.1 |" in text and "4.0 times the cocotb bench's fast path" in text
@@ -37,14 +38,14 @@ def test_markers_required(tmp_path, body):
     doc = tmp_path / "sim.md"
     doc.write_text(body)
     with pytest.raises(ValueError, match="must hold the markers"):
-        bench.replace_block(doc, "x")
+        replace_block(doc, "x", bench.BEGIN, bench.END)
 
 
 def test_frame_block_replaced_between_its_markers(tmp_path):
     doc = tmp_path / "core.md"
     doc.write_text(f"head\n{bench.BEGIN}\nspeeds\n{bench.END}\n{bench.FRAME_BEGIN}\nold\n"
                    f"{bench.FRAME_END}\ntail\n")
-    bench.replace_block(doc, bench.frame_block(RES), bench.FRAME_BEGIN, bench.FRAME_END)
+    replace_block(doc, bench.frame_block(RES), bench.FRAME_BEGIN, bench.FRAME_END)
     text = doc.read_text()
     assert "old" not in text and "speeds" in text and text.endswith("\ntail\n")
     assert "| 224 707 | 9.1 % of the 2 475 000-clock frame |" in text

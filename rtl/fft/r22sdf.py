@@ -15,7 +15,8 @@ transform must arrive in order; a gap inside a transform simply pauses the
 pipeline (``i.ready`` stays high, nothing moves until the next sample). When
 the input is idle at a boundary while outputs are still inside, the core runs
 one phantom transform (``N`` slots, ``i.ready`` low meanwhile) to push them
-out, unless ``hold`` says more transforms follow. Output back-pressure (``o.ready`` low while ``o.valid``) pauses
+out, unless ``hold`` says more transforms follow. Output back-pressure
+(``o.ready`` low while ``o.valid``) pauses
 everything, input included.
 
 Delay lines of up to 32 entries are shift registers (SRL32 on UltraScale+);

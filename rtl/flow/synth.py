@@ -29,7 +29,7 @@ import sys
 import time
 
 from .build import emit_verilog
-from .tools import replace_block, yosys
+from .tools import replace_block, thousands as _n, yosys
 
 __all__ = ["DESIGNS", "synthesise", "count_cells", "main"]
 
@@ -162,10 +162,6 @@ def main(argv=None):
 
 #: The markers of the generated block in ``docs/core.md``.
 BEGIN, END = "<!-- make synth: begin -->", "<!-- make synth: end -->"
-
-
-def _n(v):
-    return f"{v:,}".replace(",", " ")
 
 
 def docs_block(results):

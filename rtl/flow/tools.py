@@ -14,7 +14,7 @@ import shutil
 import sys
 
 __all__ = ["SIMULATORS", "yosys", "verilator_env", "tool_env", "have_simulator", "write_if_changed",
-           "replace_block"]
+           "replace_block", "thousands"]
 
 SIMULATORS = ("icarus", "verilator")
 
@@ -75,6 +75,11 @@ def write_if_changed(path, text):
     if not path.exists() or path.read_text() != text:
         path.write_text(text)
     return path
+
+
+def thousands(v):
+    """``1 234 567``: thousands apart by a space, as the generated docs write numbers."""
+    return f"{v:,}".replace(",", " ")
 
 
 def replace_block(path, block, begin, end):

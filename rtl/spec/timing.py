@@ -11,7 +11,8 @@ raster, i.e. 148.5 MHz at 4 pixels a clock, 1100 clocks a line and
 :data:`FRAME_CLOCKS_4K` clocks a frame.
 """
 
-__all__ = ["CLOCK_HZ", "HALF_PERIOD_NS", "CLOCK_PERIOD_NS", "PIXELS_PER_CLOCK", "RASTERS", "pixel_clock",
+__all__ = ["CLOCK_HZ", "HALF_PERIOD_NS", "CLOCK_PERIOD_NS", "PIXELS_PER_CLOCK", "RASTERS",
+           "pixel_clock",
            "MIN_FRAME_CLOCKS", "FRAME_CLOCKS_4K", "raster", "frame_clocks", "bench_parameters"]
 
 #: The PL's video and processing clock.

@@ -15,7 +15,8 @@ from rtl.spec.regmap import by_name
 from sw_ps import regs
 
 __all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches", "step_matches",
-           "step_record", "tracker_settings", "drawn_box", "video_error", "position_latency"]
+           "step_record", "tracker_settings", "drawn_box", "video_error", "position_latency",
+           "latency_summary"]
 
 #: Box line thickness the PS sets (pixels).
 BOX_THICKNESS = 2
@@ -46,9 +47,21 @@ def position_latency(t_sof, t_irq, pos, k, params, width, height):
     cycle of the frame's start-of-frame transfer, ``t_irq`` the cycle the
     interrupt was seen high, ``pos`` and ``k`` the position and step the
     frame was captured at (the result before it), in a frame the source
-    streams without waiting (:func:`rtl.spec.timing.pixel_clock`)."""
+    streams without waiting (:func:`rtl.spec.timing.pixel_clock`). None
+    when the bench has no start of frame for it (``t_sof`` None): counted
+    as a mismatch by :func:`latency_summary`."""
+    if t_sof is None:
+        return None
     x, y = last_pixel(*pos, k, params.win_w, params.win_h, width, height)
     return t_irq - (t_sof + pixel_clock(x, y, width, height))
+
+
+def latency_summary(steps):
+    """The fields of a bench's result on the position latency: the frames
+    whose LATENCY differs from the bench's own measure (``latency_tb``) and
+    the worst measure."""
+    return dict(latency_errors=sum(st["latency_tb"] != st["latency"] for st in steps),
+                position_latency_clocks=max(st["latency_tb"] or 0 for st in steps))
 
 
 def step_record(k, res, r):

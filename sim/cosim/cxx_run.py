@@ -23,8 +23,8 @@ import numpy as np
 from rtl.spec import layout
 from rtl.spec.params import FixedParams
 from rtl.scale_model import reported_size
-from sim.cosim.checks import (BOX_THICKNESS, drawn_box, h_mismatches, position_latency,
-                              step_record, tracker_settings, video_error)
+from sim.cosim.checks import (BOX_THICKNESS, drawn_box, h_mismatches, latency_summary,
+                              position_latency, step_record, tracker_settings, video_error)
 from sim.cosim.cxx_sim import TIMEOUT, CxxSim
 from sim.cosim.rtl_run import RtlStep, check_frame_size
 from sw_ps import driver, regs
@@ -200,10 +200,9 @@ def _track(bench, model, frames, params, progress, paced=False):
         res, t_pos = bench.read_result()
         r = model.step(frames[k])
         steps.append(step_record(k, res, r))
-        sent = bench.sent
-        n = first + k - 1
-        steps[-1]["latency_tb"] = (position_latency(sent[n], t_pos, cap, cap_k, params, fw, fh)
-                                   if n < len(sent) else None)
+        sent, n = bench.sent, first + k - 1
+        steps[-1]["latency_tb"] = position_latency(sent[n] if n < len(sent) else None, t_pos,
+                                                   cap, cap_k, params, fw, fh)
         ok = steps[-1]["match"]
         if progress:
             print(f"frame {k}: RTL ({res.cx}, {res.cy}) psr {res.psr * scale:.2f}, model "
@@ -287,8 +286,7 @@ def _system_track(bench, scene, frames, params, *, seed, check_coefs, psr_thresh
     (w0, c0), (w1, c1) = bench.t_reset, bench.t_out0
     return dict(frames=len(frames), init=[x0, y0], steps=steps,
                 mismatches=sum(not st["match"] for st in steps), box_errors=box_errors,
-                latency_errors=sum(st["latency_tb"] != st["latency"] for st in steps),
-                position_latency_clocks=max(st["latency_tb"] or 0 for st in steps),
+                **latency_summary(steps),
                 stalls=c["stalls"], sink_errors=c["sink_errors"],
                 stream_errors=c["stream_errors"], coef_mismatches=coef_bad,
                 h_init_mismatches=h_bad, passthrough_errors=pass_bad, patch_mismatches=patch_bad,

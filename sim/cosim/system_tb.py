@@ -35,8 +35,8 @@ from cocotb.triggers import ClockCycles, Event, FallingEdge, First, RisingEdge, 
 from rtl.flow.simulators import cocotb_params
 from rtl.spec import layout, timing
 from rtl.spec.params import FixedParams
-from sim.cosim.checks import (BOX_THICKNESS, drawn_box, position_latency, step_record,
-                              video_error)
+from sim.cosim.checks import (BOX_THICKNESS, drawn_box, latency_summary, position_latency,
+                              step_record, video_error)
 from sim.cosim.checks import h_mismatches as _h_mismatches
 from sim.cosim.ps_runner import CocotbRunner
 from sim.model import FixedTracker
@@ -197,11 +197,8 @@ async def track(tb, model, frames, params):
         res, t_pos = await tb.read_result()
         r = model.step(frames[k])
         steps.append(step_record(k, res, r))
-        t_sof = tb.sof_cycle(first + k - 1)
-        tb.dut._log.info("frame %d: start of frame at cycle %s, position interrupt at %d",
-                         k, t_sof, t_pos)
-        steps[-1]["latency_tb"] = (None if t_sof is None else
-                                   position_latency(t_sof, t_pos, cap, cap_k, params, fw, fh))
+        steps[-1]["latency_tb"] = position_latency(tb.sof_cycle(first + k - 1), t_pos, cap,
+                                                   cap_k, params, fw, fh)
         ok = steps[-1]["match"]
         scale = 1.0 / params.psr_scale
         tb.dut._log.info("frame %d: RTL (%d, %d) psr %.2f, model (%d, %d) psr %.2f, %d cycles, "
@@ -242,7 +239,7 @@ async def system_track(dut):
 
     steps = await track(tb, model, frames, params)
     mismatches = sum(not st["match"] for st in steps)
-    latency_errors = sum(st["latency_tb"] != st["latency"] for st in steps)
+    latency = latency_summary(steps)
     # -- A, B and Hc after the last update, read back through the BRAM port
     coef_mismatch = None
     if P.get("check_coefs"):
@@ -267,8 +264,7 @@ async def system_track(dut):
     sink_errors = int(dut.sink_errors.value)
     result = dict(sequence=P["sequence"], width=P["width"], height=P["height"],
                   frames=len(frames), init=[x0, y0], steps=steps, mismatches=mismatches,
-                  latency_errors=latency_errors,
-                  position_latency_clocks=max(st["latency_tb"] or 0 for st in steps),
+                  **latency,
                   video_checked=checked, box_errors=box_errors, stalls=stalls,
                   sink_errors=sink_errors,
                   coef_mismatches=coef_mismatch,
@@ -278,8 +274,9 @@ async def system_track(dut):
                   sim_cycles=tb.cycles(), wall_s=time.perf_counter() - t_start)
     pathlib.Path(P["result"]).write_text(json.dumps(result, indent=1))
     assert mismatches == 0, f"{mismatches} frames differ from the model"
-    assert latency_errors == 0, (f"{latency_errors} frames' LATENCY differs from the bench's "
-                                 f"measure: {[(st['latency'], st['latency_tb']) for st in steps]}")
+    assert latency["latency_errors"] == 0, (
+        f"{latency['latency_errors']} frames' LATENCY differs from the bench's measure: "
+        f"{[(st['latency'], st['latency_tb']) for st in steps]}")
     assert not coef_mismatch, f"{coef_mismatch} A/B/Hc words differ from the model"
     assert box_errors in (0, None), f"{box_errors} output frames wrong"  # None: none checked
     assert stalls == 0, f"input tready fell for {stalls} clocks with no back-pressure"

@@ -225,7 +225,8 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast, scale):
                              frame_done=ctx.get(dut.ev_frame_done))
             after = await b.wait_counting(dut.ev_frame_done, 0)
             await b.wait(~dut.busy)
-            step = dict(published=published, publish_to_done=after, early=b.early,pos=(ctx.get(dut.pos_x), ctx.get(dut.pos_y)), peak=ctx.get(dut.peak),
+            step = dict(published=published, publish_to_done=after, early=b.early,
+                        pos=(ctx.get(dut.pos_x), ctx.get(dut.pos_y)), peak=ctx.get(dut.peak),
                         psr=ctx.get(dut.psr), updated=ctx.get(dut.updated),
                         cycles=ctx.get(dut.cycles), coasting=ctx.get(dut.coasting),
                         velocity=(ctx.get(dut.vel_x), ctx.get(dut.vel_y)),
