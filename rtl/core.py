@@ -309,12 +309,23 @@ class TrackerCore(wiring.Component):
         coast_x = cap_x + ((self.vel_x + (1 << (f - 1))) >> f)
         coast_y = cap_y + ((self.vel_y + (1 << (f - 1))) >> f)
         coasting = Signal()      # this frame coasts (set with new_x/new_y)
+        more = Signal()          # scale candidates follow the centre pass
         # the scale the update reads and the frame ends at: the winner's when
-        # the peak moved the window, else the current one
+        # the centre's peak moved the window, else the current one
         scaled = Signal()
+        scaled_r = Signal()      # ... latched with z_upd for the frame's end
         z_new = Signal.like(self.scale_z)
-        m.d.comb += [scaled.eq(self.track & ~coast),
+        m.d.comb += [scaled.eq(self.track & ~coasting),
                      z_new.eq(Mux(scaled, best["z"], self.scale_z))]
+
+        def scale_end():
+            """After the last pass: the update, if any, reads its window at
+            the winner's scale (a frame that tracked its peak)."""
+            m.d.sync += [z_upd.eq(z_new), scaled_r.eq(scaled)]
+            with m.If(do_update):
+                m.next = "U_BIG"
+            with m.Else():
+                m.next = "FINISH"
 
         vel_x_next = self._velocity(m, "vel_x", self.vel_x, new_x - cap_x)
         vel_y_next = self._velocity(m, "vel_y", self.vel_y, new_y - cap_y)
@@ -356,11 +367,17 @@ class TrackerCore(wiring.Component):
                     with m.If(sc["next_valid"]):
                         start_reader(cap_x, cap_y, sc["next_z"])
                         m.d.sync += [in_sel.eq(0), out_sel.eq(OUT_CMUL)]
+                    # the centre pass gives the position at once; the
+                    # candidates after it choose only the scale
+                    with m.If(sc["idx"] == 0):
+                        m.d.sync += more.eq(sc["next_valid"])
+                        m.next = "T_POS"
+                    with m.Elif(sc["next_valid"]):
                         m.next = "T_READ2"
                     with m.Else():
-                        m.next = "T_POS"
+                        m.next = "T_SCALE"
             with m.State("T_POS"):
-                # the winner's displacement in cells (two shift-and-add
+                # the centre's displacement in cells (two shift-and-add
                 # multipliers started by the scale search)
                 with m.If(mul_x.done):
                     nx = Mux(self.track, Mux(coast, coast_x, peak_x), cap_x)
@@ -368,7 +385,7 @@ class TrackerCore(wiring.Component):
                     cx = Mux(nx < 0, 0, Mux(nx >= fw, fw - 1, nx))
                     cy = Mux(ny < 0, 0, Mux(ny >= fh, fh - 1, ny))
                     m.d.sync += [new_x.eq(cx), new_y.eq(cy), self.peak.eq(best["peak"]),
-                                 self.psr.eq(best["psr"]), coasting.eq(coast), z_upd.eq(z_new),
+                                 self.psr.eq(best["psr"]), coasting.eq(coast),
                                  do_update.eq(self.update & thr_ok & ~coast)]
                     m.next = "PUBLISH"
             with m.State("PUBLISH"):
@@ -379,13 +396,13 @@ class TrackerCore(wiring.Component):
                              self.latency.eq(since_win)]
                 with m.If(self.track & ~coasting):
                     m.d.sync += [self.vel_x.eq(vel_x_next), self.vel_y.eq(vel_y_next)]
-                    self._scale_step_taken(m, sc)
-                self._renormalise(m, z_upd, cap_k, pos_k)
                 m.d.comb += self.ev_position.eq(1)
-                with m.If(do_update):
-                    m.next = "U_BIG"
+                with m.If(more):
+                    m.next = "T_READ2"
                 with m.Else():
-                    m.next = "FINISH"
+                    scale_end()
+            with m.State("T_SCALE"):
+                scale_end()
             with m.State("U_BIG"):
                 # the update window may lie anywhere in the big window
                 m.d.comb += waiting.eq(~big_in)
@@ -422,6 +439,11 @@ class TrackerCore(wiring.Component):
                     m.d.comb += self.ev_h_done.eq(1)
                     m.next = "IDLE"
             with m.State("FINISH"):
+                # the scale, the step and SIZE change with frame_done, so
+                # that the overlay draws a box of one frame's result
+                with m.If(scaled_r):
+                    self._scale_step_taken(m, sc)
+                self._renormalise(m, z_upd, cap_k, pos_k)
                 m.d.sync += [self.updated.eq(do_update), self.cycles.eq(cyc), counting.eq(0)]
                 m.d.comb += self.ev_frame_done.eq(1)
                 m.next = "IDLE"
@@ -463,7 +485,7 @@ class TrackerCore(wiring.Component):
 
     def _new_coordinate(self, m, name, c, k, prod):
         """The new full-resolution coordinate from ``prod = ((d << F) + sub)
-        * z``, the winner's peak in Q.(F + scale_frac) cells, from the cell of
+        * z``, the centre pass's peak in Q.(F + scale_frac) cells, from the cell of
         ``c`` at step ``2^k``, before the frame clamp
         (:func:`rtl.scale_model.scaled_coordinate`)."""
         p = self.params
@@ -528,8 +550,9 @@ class TrackerCore(wiring.Component):
         products by SCALE.step (of z and of the two SIZE axes; 9 clocks, long
         before the centre pass ends). At each ``pass_done`` (the peak unit's
         result) the pass is kept if it wins, and ``next_valid``/``next_z``
-        say which scale runs next; after the last pass two more products
-        (the winner's displacement times its z, ``mul_x``/``mul_y``) start.
+        say which scale runs next; after the centre pass (``idx`` 0) two
+        more products (its displacement times its z, ``mul_x``/``mul_y``)
+        start: the centre moves the position, the winner sets the scale.
         """
         p = self.params
         pk = self.peakunit
@@ -577,9 +600,7 @@ class TrackerCore(wiring.Component):
                          r["next_z"].eq(Mux(ok_dn, z_dn, z_up))]
         with m.Elif(idx == 1):
             m.d.comb += [r["next_valid"].eq(ok_up), r["next_z"].eq(z_up)]
-        # the winner so far, with this pass if it wins
-        cur = {"dx": pk.dx, "dy": pk.dy, "sx": pk.sub_x, "sy": pk.sub_y, "z": r["pass_z"]}
-        now = {key: Mux(win, cur[key], best[key]) for key in cur}
+        r["idx"] = idx
         f = p.subpix_frac
         m.submodules.mul_x = mx = SeqMultiplier(COORD + f + 1, zw + 1, signed=True)
         m.submodules.mul_y = my = SeqMultiplier(COORD + f + 1, zw + 1, signed=True)
@@ -593,10 +614,10 @@ class TrackerCore(wiring.Component):
                              bar.eq(Mux(idx == 0, pk.psr + margin, pk.psr))]
             with m.If(r["next_valid"]):
                 m.d.sync += [idx.eq(Mux((idx == 0) & ok_dn, 1, 2)), r["pass_z"].eq(r["next_z"])]
-            with m.Else():
+            with m.If(idx == 0):
                 m.d.comb += [mx.start.eq(1), my.start.eq(1)]
-        m.d.comb += [mx.a.eq((now["dx"] << f) + now["sx"]), mx.b.eq(now["z"]),
-                     my.a.eq((now["dy"] << f) + now["sy"]), my.b.eq(now["z"])]
+        m.d.comb += [mx.a.eq((pk.dx << f) + pk.sub_x), mx.b.eq(r["pass_z"]),
+                     my.a.eq((pk.dy << f) + pk.sub_y), my.b.eq(r["pass_z"])]
         return r
 
     def _scale_step_taken(self, m, sc):

@@ -170,7 +170,12 @@ class FixedTracker:
     def __init__(self, params=None, *, psr_threshold=0.0, init_config=None,
                  grey_weights=None, track=True, update=True, kernel=None,
                  coast_threshold=0.0, coast_rate=COAST_RATE_RESET, adaptive=True,
-                 scale_step=0, scale_limit=SCALE_LIMIT_RESET, scale_margin=0.0):
+                 scale_step=0, scale_limit=SCALE_LIMIT_RESET, scale_margin=0.0,
+                 position_pass="centre"):
+        if position_pass not in ("centre", "winner"):
+            raise ValueError(f"position_pass={position_pass!r} must be 'centre' (the PL) or "
+                             "'winner' (a what-if: the scale search's winner moves the window)")
+        self.position_pass = position_pass
         if not (kernel is None or isinstance(kernel, bool)):
             raise TypeError(f"kernel must be None, True or False, got {kernel!r}")
         if kernel and not ckernel.available():
@@ -383,8 +388,11 @@ class FixedTracker:
 
     def _scale_passes(self, frame, cx, cy):
         """The tracking passes of a frame: at ``z``, then (with SCALE.step)
-        at ``z_dn`` and ``z_up`` where allowed; ``(winner, its pass, its
-        z, direction)`` (:mod:`rtl.scale_model`)."""
+        at ``z_dn`` and ``z_up`` where allowed; ``(centre pass, winner, its
+        z, direction)`` (:mod:`rtl.scale_model`). The centre pass moves the
+        position and the winner only chooses the scale; with
+        ``position_pass="winner"`` (not the PL) the winner's pass is returned
+        first and moves the window, the position the PL had before."""
         p, k = self.params, self.decim
         passes, zs = [self._track_at(frame, cx, cy, self.z), None, None], [self.z, None, None]
         if self.scale_step:
@@ -392,7 +400,8 @@ class FixedTracker:
                 if sm.allowed(d, zc, self.n, k, self.scale_limit, p):
                     passes[i], zs[i] = self._track_at(frame, cx, cy, zc), zc
         won = sm.choose([q[2] if q else None for q in passes], self.scale_margin_q)
-        return won, passes[won], zs[won], (0, -1, 1)[won]
+        first = passes[won] if self.position_pass == "winner" else passes[0]
+        return first, won, zs[won], (0, -1, 1)[won]
 
     def step(self, frame):
         """Process one frame; returns a :class:`StepResult`."""
@@ -404,7 +413,7 @@ class FixedTracker:
         # the PL clamps to the last complete frame's size (this one's is not known yet)
         kw, kh = self.frame_size or (fw, fh)
         cx, cy = self.pos
-        won, (r, peak, psr, dx, dy, sx, sy), zw, dirn = self._scale_passes(frame, cx, cy)
+        (r, peak, psr, dx, dy, sx, sy), won, zw, dirn = self._scale_passes(frame, cx, cy)
         k, f = self.decim, p.subpix_frac
         coasting = self.coast_threshold_q != 0 and psr < self.coast_threshold_q
         x0, y0 = cx, cy
@@ -413,8 +422,9 @@ class FixedTracker:
             cx, cy = clamp_position(coast_coordinate(cx, vx, f), coast_coordinate(cy, vy, f),
                                     kw, kh)
         elif self.track:
-            cx, cy = clamp_position(sm.scaled_coordinate(cx, k, dx, sx, zw, p),
-                                    sm.scaled_coordinate(cy, k, dy, sy, zw, p), kw, kh)
+            zp = zw if self.position_pass == "winner" else self.z
+            cx, cy = clamp_position(sm.scaled_coordinate(cx, k, dx, sx, zp, p),
+                                    sm.scaled_coordinate(cy, k, dy, sy, zp, p), kw, kh)
             self.velocity = tuple(
                 velocity_update(v, c1 - c0, self.coast_rate, f, COAST_RATE_WIDTH, VELOCITY_WIDTH)
                 for v, c0, c1 in zip(self.velocity, (x0, y0), (cx, cy)))

@@ -28,8 +28,10 @@ _NAMES = {
     ("T_WAIT", 0, "cmul"): "window pass 2 into the forward FFT's rows",
     ("T_WAIT", 1, "cmul"): "forward columns, then the spectrum through F*Hc into the inverse rows",
     ("T_WAIT", None, "peak"): "inverse columns, the response into the peak search, PSR",
-    ("T_POS", None, None): "the winner's displacement at its scale (two shift-and-add products)",
+    ("T_POS", None, None): "the centre pass's displacement at its scale (two shift-and-add "
+                           "products)",
     ("PUBLISH", None, None): "POSITION and the position interrupt",
+    ("T_SCALE", None, None): "the winner's scale for the update",
     ("U_READ2", None, None): "update window pass 1 and its statistics",
     ("U_WAIT", None, None): "update window through the FFT, A/B update and Hc (dividers)",
     ("FINISH", None, None): "CYCLES and the frame_done interrupt",

@@ -300,34 +300,37 @@ def start_tracking(psr_threshold=0, track=True, update=True, box=True, coast_thr
 
 def read_position(frames=3):
     """After a frame's ``position`` interrupt: its :class:`FrameResult`
-    without ``cycles`` and ``updated`` (the update may still be running);
-    the interrupt is then cleared."""
+    without the scale, ``cycles`` and ``updated`` (the scale candidates and
+    the update may still be running; :func:`read_done` reads them); the
+    interrupt is then cleared."""
     yield from expect_irq("position", frames, clear=False)
     pos = yield RegRead("POSITION")
     peak = yield RegRead("PEAK")
     psr = yield RegRead("PSR")
     status = yield RegRead("STATUS")
     vel = yield RegRead("VELOCITY")
-    size = yield RegRead("SIZE")
-    scale = yield RegRead("SCALE_STATE")
     latency = yield RegRead("LATENCY")
     yield RegWrite("IRQ_STATUS", dict(position=1))
-    return FrameResult(cx=pos["x"], cy=pos["y"], decim=pos["decim"], peak=peak["value"],
-                       psr=psr["value"], coasting=bool(status["coasting"]),
-                       velocity=(vel["x"], vel["y"]), size=(size["w"], size["h"]),
-                       z=scale["z"], n=scale["n"], latency=latency["count"])
+    return FrameResult(cx=pos["x"], cy=pos["y"], peak=peak["value"], psr=psr["value"],
+                       coasting=bool(status["coasting"]), velocity=(vel["x"], vel["y"]),
+                       latency=latency["count"])
 
 
 def read_done(res, frames=3):
-    """After a frame's ``frame_done`` interrupt: CYCLES, STATUS.updated and
-    FLAGS into ``res`` (the frame's :func:`read_position` result), which is
-    returned; the interrupt is then cleared."""
+    """After a frame's ``frame_done`` interrupt: CYCLES, STATUS.updated,
+    FLAGS and the frame's scale (POSITION.decim, SIZE, SCALE_STATE) into
+    ``res`` (the frame's :func:`read_position` result), which is returned;
+    the interrupt is then cleared."""
     yield from expect_irq("frame_done", frames, clear=False)
     cycles = yield RegRead("CYCLES")
     flags = yield RegRead("FLAGS")
     status = yield RegRead("STATUS")
+    pos = yield RegRead("POSITION")
+    size = yield RegRead("SIZE")
+    scale = yield RegRead("SCALE_STATE")
     yield RegWrite("IRQ_STATUS", dict(frame_done=1))
     res.cycles, res.updated, res.flags = cycles["count"], bool(status["updated"]), flags
+    res.decim, res.size, res.z, res.n = pos["decim"], (size["w"], size["h"]), scale["z"], scale["n"]
     return res
 
 

@@ -237,7 +237,8 @@ class FloatTracker:
 
     def _scale_passes(self, frame, cx, cy):
         """The passes at ``z`` and (with a scale step) at ``z (1 -/+ step)``
-        where allowed; ``(winner, its pass, its z, direction)``."""
+        where allowed; ``(centre pass, winner, its z, direction)``: the
+        centre pass moves the position, the winner only chooses the scale."""
         p, k, o = self.params, self.decim, self.z
         passes, zs = [self._pass(frame, cx, cy, o), None, None], [o, None, None]
         if self.scale_step:
@@ -247,7 +248,7 @@ class FloatTracker:
                 if allowed(d, zc * one(p), self.n, k, self.scale_limit, p):
                     passes[i], zs[i] = self._pass(frame, cx, cy, zc), zc
         won = choose([q[4] if q else None for q in passes], self.scale_margin)
-        return won, passes[won], zs[won], (0, -1, 1)[won]
+        return passes[0], won, zs[won], (0, -1, 1)[won]
 
     def step(self, frame):
         if self.pos is None:
@@ -256,7 +257,7 @@ class FloatTracker:
         p = self.params
         fh, fw = frame.shape[:2]
         cx, cy = self.pos
-        won, (r, py, px, peak, psr), zw, dirn = self._scale_passes(frame, cx, cy)
+        (r, py, px, peak, psr), won, zw, dirn = self._scale_passes(frame, cx, cy)
         dx = px if px < p.win_w // 2 else px - p.win_w
         dy = py if py < p.win_h // 2 else py - p.win_h
         h, w = r.shape
@@ -269,9 +270,9 @@ class FloatTracker:
         elif self.track:
             cx, cy = clamp_position(
                 self._new_coordinate(cx, dx, r[py, (px - 1) % w], r[py, px], r[py, (px + 1) % w],
-                                     zw),
+                                     self.z),
                 self._new_coordinate(cy, dy, r[(py - 1) % h, px], r[py, px], r[(py + 1) % h, px],
-                                     zw),
+                                     self.z),
                 fw, fh)
             self.velocity = tuple(v + self.coast_rate * (c1 - c0 - v)
                                   for v, c0, c1 in zip(self.velocity, (x0, y0), (cx, cy)))

@@ -125,7 +125,9 @@ class WaitIrq:
 @dataclass
 class FrameResult:
     """One frame's result as the PS reads it: the position part after the
-    ``position`` interrupt, ``cycles`` and ``updated`` after ``frame_done``.
+    ``position`` interrupt; ``cycles``, ``updated``, ``flags`` and the scale
+    (``decim``, ``size``, ``z``, ``n``: the scale candidates run after the
+    position) after ``frame_done``.
 
     ``cx, cy`` is the new window centre (full-resolution pixels), ``decim``
     its sampling step's log2 (POSITION.decim), ``peak`` the signed response peak

@@ -148,3 +148,23 @@ def test_scale_off_keeps_the_box_and_one_cell():
         _, out = t.update(f)
         assert (t.z, t.n) == (ONE, 0)
     assert out[2:] == (box[2], box[3])
+
+
+def test_position_pass():
+    """The PL moves the window by the centre pass (``position_pass``
+    "centre"); the what-if "winner" moves it by the scale search's winner.
+    The two agree with the search off and differ on a scaling target."""
+    with pytest.raises(ValueError, match="position_pass='best' must be 'centre'"):
+        FixedTracker(position_pass="best")
+    frames, box = zoom_frames(16, 1.03, shift=2)
+    runs = {}
+    for step in (0, 20):
+        for rule in ("centre", "winner"):
+            t = FixedTracker(scale_step=step, position_pass=rule).init(frames[0], box)
+            runs[step, rule] = [t.step(f) for f in frames[1:]]
+    pos = {key: [(r.cx, r.cy) for r in rs] for key, rs in runs.items()}
+    assert pos[0, "centre"] == pos[0, "winner"]
+    assert pos[20, "centre"] != pos[20, "winner"]
+    # the candidates won on some frames, and the scale followed the target
+    assert any(r.scale_won != 0 for r in runs[20, "centre"])
+    assert runs[20, "centre"][-1].n > 0

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: BSD-2-Clause
 """The measured step table (sim/steps.py): the steps add up to CYCLES, the
-scale search's three passes cost the same, the position comes before the
-update, and the steps' durations are the units' own."""
+scale search's three passes cost the same, the position comes after the
+centre pass and before the candidates and the update, and the steps' durations are the units' own."""
 
 import pytest
 
@@ -32,11 +32,22 @@ def test_passes_and_order(measured):
     three = steps.step_rows(measured[20][0])
     assert max(r[0] for r in one) == 1 and max(r[0] for r in three) == 3
     by_pass = [[n for pas, _, n, _ in three if pas == k] for k in (1, 2, 3)]
-    assert by_pass[0] == by_pass[1] == by_pass[2]
-    # two passes more, nothing else changes
-    assert measured[20][1] - measured[0][1] == 2 * sum(by_pass[0])
+    # pass 2's read starts at the centre's peak, before its displacement
+    # and publish: those clocks are counted there, not in pass 2's first step
+    named = {name: n for pas, name, n, _ in three if pas == 0}
+    pos = named["the centre pass's displacement at its scale (two shift-and-add products)"]
+    pub = named["POSITION and the position interrupt"]
+    assert by_pass[0] == by_pass[2]
+    assert by_pass[0][1:] == by_pass[1][1:]
+    assert by_pass[0][0] == by_pass[1][0] + pos + pub
+    # two passes more and the winner's scale, nothing else changes
+    assert measured[20][1] - measured[0][1] == sum(by_pass[1]) + sum(by_pass[2]) + named[
+        "the winner's scale for the update"]
+    # the position comes after the centre pass, before the candidates and the update
+    first = {pas: i for i, (pas, *_rest) in reversed(list(enumerate(three)))}
     names = [name for _, name, _, _ in three]
-    assert names.index("POSITION and the position interrupt") < names.index(
+    at = names.index("POSITION and the position interrupt")
+    assert first[1] < at < first[2] < first[3] < names.index(
         "update window pass 1 and its statistics")
 
 

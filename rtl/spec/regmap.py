@@ -223,8 +223,9 @@ def _map(psr_q, peak_q, grey, vel_frac):
         Register("POSITION", 0x024, "ro", (
             F("x", 0, X_WIDTH, 0, "current window centre, x"),
             F("y", 16, Y_WIDTH, 0, "current window centre, y"),
-            F("decim", 28, DECIM_WIDTH, 0, "current log2 sampling step"),
-        ), "Current tracked position (full-resolution pixels) and sampling step."),
+            F("decim", 28, DECIM_WIDTH, 0, "current log2 sampling step (set at frame_done)"),
+        ), "Current tracked position (full-resolution pixels; x and y set at the position "
+           "interrupt) and sampling step."),
         Register("FRAME_COUNT", 0x028, "ro", (F("count", 0, 32, 0, "good frames received"),),
                  "Frame counter."),
         Register("PEAK", 0x02C, "ro", (F("value", 0, 32, 0, f"signed response peak, {peak_q}"),),
@@ -312,12 +313,13 @@ def _map(psr_q, peak_q, grey, vel_frac):
             F("h", 16, SIZE_WIDTH, 0, f"box height, Q{SIZE_WIDTH - SIZE_FRAC}."
                                                     f"{SIZE_FRAC} pixels"),
         ), "The tracked box size: BOX_SIZE at start_at_init and after reset (and while "
-           "SCALE.step is 0), scaled with every scale step; the box overlay draws it."),
+           "SCALE.step is 0), scaled with every scale step (set at frame_done); the box "
+           "overlay draws it."),
         Register("SCALE_STATE", 0x070, "ro", (
             F("z", 0, SCALE_Z_WIDTH, 0, "window sample step in cells, Q.scale_frac "
                                         "(CONFIG-independent: 1 << scale_frac is one cell)"),
             F("n", 16, 8, 0, "signed net number of scale steps since start_at_init"),
-        ), "The scale search's state."),
+        ), "The scale search's state (set at frame_done)."),
         Register("LATENCY", 0x074, "ro", (
             F("count", 0, 32, 0, "clocks from the transfer on s_axis_video of the tracking "
                                  "window's last pixel to IRQ_STATUS.position (saturating)"),

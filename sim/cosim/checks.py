@@ -15,7 +15,7 @@ from rtl.spec.regmap import by_name
 from sw_ps import regs
 
 __all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches", "step_matches",
-           "step_record", "tracker_settings", "drawn_box", "video_error", "position_latency",
+           "step_record", "tracker_settings", "drawn_position", "drawn_size", "video_error", "position_latency",
            "latency_summary"]
 
 #: Box line thickness the PS sets (pixels).
@@ -25,20 +25,24 @@ _C = regs.unpack("BOX_COLOUR", by_name("BOX_COLOUR").reset)
 BOX_RGB = (_C["r"], _C["g"], _C["b"])
 
 
-def box_for(tb, k, init_pos):
-    """Position the front end latched at frame k's start of frame: the last
-    result whose interrupt came before the frame was handed over.
+def box_for(tb, k, init_box):
+    """The box ``(x, y, w, h)`` the overlay latched at frame k's start of
+    frame: each part from the last result whose interrupt came before the
+    frame was handed over.
 
     ``tb.sent[k]`` is the cycle frame ``k`` was handed over (or its start
-    of frame was taken), ``tb.irq_log`` the ``(cycle, position)`` of every
-    frame result.
+    of frame was taken), ``tb.irq_log`` the ``(cycle, part)`` of every
+    frame result: its position at its ``position`` interrupt
+    (:func:`drawn_position`), its SIZE at its ``frame_done``
+    (:func:`drawn_size`).
     """
     t_sof = tb.sent[k]
-    pos = init_pos
-    for t, p in tb.irq_log:
+    box = list(init_box)
+    for t, part in tb.irq_log:
         if t < t_sof:
-            pos = p
-    return pos
+            for i, v in part.items():
+                box[i] = v
+    return tuple(box)
 
 
 def position_latency(t_sof, t_irq, pos, k, params, width, height):
@@ -87,10 +91,17 @@ def tracker_settings(psr_threshold, coast_threshold, scale_step, scale_margin):
     return float(psr_threshold), float(coast_threshold), scale_step, float(scale_margin)
 
 
-def drawn_box(res):
-    """``(x, y, w, h)``: the box the overlay draws after a frame's result
-    (:class:`sw_ps.ops.FrameResult`), the entry of a bench's ``irq_log``."""
-    return (res.cx, res.cy, *map(drawn_side, res.size))
+def drawn_position(res):
+    """The part of the drawn box (indices into ``(x, y, w, h)``) a frame's
+    result (:class:`sw_ps.ops.FrameResult`) sets at its ``position``
+    interrupt: an entry of a bench's ``irq_log``."""
+    return {0: res.cx, 1: res.cy}
+
+
+def drawn_size(res):
+    """The part set at its ``frame_done`` interrupt: SIZE, as drawn."""
+    w, h = map(drawn_side, res.size)
+    return {2: w, 3: h}
 
 
 def video_error(tb, frames, k, init_box, out):

@@ -23,8 +23,9 @@ import numpy as np
 from rtl.spec import layout
 from rtl.spec.params import FixedParams
 from rtl.scale_model import reported_size
-from sim.cosim.checks import (BOX_THICKNESS, drawn_box, h_mismatches, latency_summary,
-                              position_latency, step_record, tracker_settings, video_error)
+from sim.cosim.checks import (BOX_THICKNESS, drawn_position, drawn_size, h_mismatches,
+                              latency_summary, position_latency, step_record, tracker_settings,
+                              video_error)
 from sim.cosim.cxx_sim import TIMEOUT, CxxSim
 from sim.cosim.rtl_run import RtlStep, check_frame_size
 from sw_ps import driver, regs
@@ -112,7 +113,7 @@ class CxxBench:
         self.runner = CxxRunner(self.sim)
         self.keep_output = keep_output
         self.queue = []          # frames handed to the source, in order
-        self.irq_log = []        # (cycle, drawn box (x, y, w, h)) of every frame result
+        self.irq_log = []        # (cycle, drawn part) of every result's two interrupts
         self.outputs = {}        # index -> output frame (RGB)
         self.t_reset = self.t_out0 = None   # (wall seconds, cycles) at reset, at output 0's end
 
@@ -153,8 +154,9 @@ class CxxBench:
         returns the cycle of its position interrupt."""
         res = self.runner.run(driver.read_position())
         t_pos = self.runner.t_irq
+        self.irq_log.append((t_pos, drawn_position(res)))
         self.runner.run(driver.read_done(res))
-        self.irq_log.append((t_pos, drawn_box(res)))
+        self.irq_log.append((max(self.runner.t_irq, t_pos), drawn_size(res)))
         self._collect()
         return res, t_pos
 

@@ -35,8 +35,8 @@ from cocotb.triggers import ClockCycles, Event, FallingEdge, First, RisingEdge, 
 from rtl.flow.simulators import cocotb_params
 from rtl.spec import layout, timing
 from rtl.spec.params import FixedParams
-from sim.cosim.checks import (BOX_THICKNESS, drawn_box, latency_summary, position_latency,
-                              step_record, video_error)
+from sim.cosim.checks import (BOX_THICKNESS, drawn_position, drawn_size, latency_summary,
+                              position_latency, step_record, video_error)
 from sim.cosim.checks import h_mismatches as _h_mismatches
 from sim.cosim.ps_runner import CocotbRunner
 from sim.model import FixedTracker
@@ -65,7 +65,7 @@ class SystemTB:
         self.queue = []          # frames to stream, in order
         self.queued = Event()
         self.sent = []           # (index into queue, cycle when the file was handed over)
-        self.irq_log = []        # (cycle of its position interrupt, drawn box) of every result
+        self.irq_log = []        # (cycle, drawn part) of every result's two interrupts
         self.out_times = []      # (wall seconds, simulated clocks) at each output frame's end
 
     def push(self, frame):
@@ -147,8 +147,9 @@ class SystemTB:
         returns the cycle of its position interrupt."""
         res = await self.runner.run(driver.read_position())
         t_pos = self.t_irq
+        self.irq_log.append((t_pos, drawn_position(res)))
         await self.runner.run(driver.read_done(res))
-        self.irq_log.append((t_pos, drawn_box(res)))
+        self.irq_log.append((max(self.t_irq, t_pos), drawn_size(res)))
         return res, t_pos
 
 

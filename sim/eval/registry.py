@@ -125,7 +125,7 @@ def _check_none(opts):
 
 
 def _build_fixed(name, opts, threshold, hold=False, params=None, coast=None, adaptive=True,
-                 scale=True, margin=None):
+                 scale=True, margin=None, position_pass="centre"):
     """The bit-exact model; ``coast`` and ``margin`` None take
     ``opts.coast_threshold`` and ``opts.scale_margin``, ``scale`` False
     turns the scale search off."""
@@ -135,7 +135,8 @@ def _build_fixed(name, opts, threshold, hold=False, params=None, coast=None, ada
     step = opts.scale_step if scale and adaptive else 0
     return ModelAdapter(name, FixedTracker(params, psr_threshold=threshold,
                                            coast_threshold=coast, adaptive=adaptive,
-                                           scale_step=step, scale_margin=margin),
+                                           scale_step=step, scale_margin=margin,
+                                           position_pass=position_pass),
                         psr_scale=PSR_SCALE, scale=opts.scale_of(name), hold=hold)
 
 
@@ -244,6 +245,12 @@ TRACKERS = {s.name: s for s in (
     TrackerSpec("mosse4k-hw-noscale", "ours", "ablation: bit-exact model with the "
                 "size-adaptive window and the occlusion hold (no scale search), same gate",
                 lambda n, o: _build_fixed(n, o, o.psr_threshold, scale=False), hardware=True),
+    TrackerSpec("mosse4k-hw-winner", "ours", "what-if: bit-exact model with the scale "
+                "search's winning pass moving the window (FixedTracker(position_pass="
+                "\"winner\")), the position after all three passes; the PL moves it by the "
+                "centre pass and publishes it after that pass alone, same gate",
+                lambda n, o: _build_fixed(n, o, o.psr_threshold, position_pass="winner"),
+                hardware=True),
     TrackerSpec("mosse4k-float", "ours", "float64 reference (sw_ps.float_tracker."
                 "FloatTracker) on the bit-exact model's 8-bit grey, same gate", _build_float),
     TrackerSpec("mosse4k-float-grad", "ours", "what-if: mosse4k-float with a gradient-"

@@ -113,6 +113,17 @@ class CoreBench:
             await self.ctx.tick()
         raise AssertionError(f"timeout waiting for {sig}")
 
+    async def wait_watching(self, sig, watch, limit=400000):
+        """:meth:`wait` for ``sig``: ``(clocks waited, whether watch was high
+        in any of them)``."""
+        seen = False
+        for n in range(limit):
+            if self.ctx.get(sig):
+                return n, seen
+            seen |= bool(self.ctx.get(watch))
+            await self.ctx.tick()
+        raise AssertionError(f"timeout waiting for {sig}")
+
     async def read_coefs(self, p):
 
         async def rd(a):
@@ -210,6 +221,7 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast, scale):
                 ctx.set(dut.coast_threshold, (1 << p.psr_width) - 1)
             px, py, pk = ctx.get(dut.pos_x), ctx.get(dut.pos_y), ctx.get(dut.pos_k)
             assert scale or pk == decim
+            before = dict(k=pk, size=(ctx.get(dut.size_w), ctx.get(dut.size_h)))
             items = big_items(grey(frames[k]), px, py, p, pk)
             # the tracking window's last in-frame cell (the centre W x H of the big window)
             last = max(i for i, it in enumerate(items)
@@ -223,9 +235,10 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast, scale):
                              psr=ctx.get(dut.psr), size=(ctx.get(dut.size_w), ctx.get(dut.size_h)),
                              latency=ctx.get(dut.latency), since=since + WIN_SEEN_DELAY,
                              frame_done=ctx.get(dut.ev_frame_done))
-            after = await b.wait_counting(dut.ev_frame_done, 0)
+            after, upd_ran = await b.wait_watching(dut.ev_frame_done, dut.upd.busy)
             await b.wait(~dut.busy)
-            step = dict(published=published, publish_to_done=after, early=b.early,
+            step = dict(published=published, before=before, publish_to_done=after,
+                        upd_ran=upd_ran, early=b.early,
                         pos=(ctx.get(dut.pos_x), ctx.get(dut.pos_y)), peak=ctx.get(dut.peak),
                         psr=ctx.get(dut.psr), updated=ctx.get(dut.updated),
                         cycles=ctx.get(dut.cycles), coasting=ctx.get(dut.coasting),
@@ -262,12 +275,13 @@ def test_core_steps_against_model(gate, grey_bits, decim, coast, scale):
         assert step["peak"] == r.peak and step["psr"] == r.psr, k
         assert step["updated"] == r.updated, k
         pub = step["published"]
-        assert (pub["pos"], pub["k"], pub["psr"], pub["size"]) == \
-            (step["pos"], step["k"], step["psr"], step["size"]), (k, pub)
+        # the position is final at its interrupt; the scale candidates run
+        # after it, so the step and SIZE change only at the frame's end
+        assert (pub["pos"], pub["psr"]) == (step["pos"], step["psr"]), (k, pub)
+        assert (pub["k"], pub["size"]) == (step["before"]["k"], step["before"]["size"]), (k, pub)
         assert pub["latency"] == pub["since"], (k, pub)
-        # an update runs between the position and the frame's end (the update
-        # window through the FFT alone is 2 * W * H clocks)
-        assert (step["publish_to_done"] > 2 * p.win_w * p.win_h) == r.updated, (k, step)
+        # an update runs between the position and the frame's end
+        assert step["upd_ran"] == r.updated, (k, step)
         assert (step["k"], step["z"], step["n"], step["size"]) == (r.k, r.z, r.n, r.size), \
             (k, step["k"], step["z"], step["n"], step["size"], r.k, r.z, r.n, r.size)
         scaled_any |= r.n != 0
