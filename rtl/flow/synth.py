@@ -56,6 +56,11 @@ def _fft2d_64():
     return FFT2D(p.win_w, p.win_h, width=p.fft_width, twiddle_width=p.twiddle_width)
 
 
+def _cmul():
+    from ..cmul import CorrelationMultiplier
+    return CorrelationMultiplier()
+
+
 def _core():
     from ..core import TrackerCore
     return TrackerCore()
@@ -70,6 +75,8 @@ def _top():
 DESIGNS = {
     "fft1d_64": (_fft1d_64, "R2^2SDF 64-point core, 32-bit data, 18-bit twiddles"),
     "fft2d_64x64": (_fft2d_64, "2-D 64x64 transform: one shared 64-point core + working RAM"),
+    "correlation_multiplier": (_cmul, "F*Hc: one 33x65 multiplier, the Gauss form's three "
+                                      "products, a sample every 3 clocks"),
     "tracker_core": (_core, "the tracker core: preprocessing, 2-D FFT, correlation, peak/PSR, "
                             "update, A/B/Hc, patch BRAM"),
     "mosse_tracker": (_top, "the whole PL design: video front end + core + AXI4-Lite registers"),
