@@ -106,7 +106,9 @@ class TrackerCore(wiring.Component):
                          row_scaling=p.fft_row_scaling, col_scaling=p.fft_col_scaling,
                          rounding=p.fft_rounding)
         self.cmul = CorrelationMultiplier(p)
-        self.peakunit = PeakPsr(p)
+        # the response leaves the inverse FFT in column order, straight from
+        # its column pass (no raster read-out pass before the peak search)
+        self.peakunit = PeakPsr(p, order="columns")
         self.upd = UpdateUnit(p)
         self.coef = CoefStore(p)
         self.patch = PatchStore(p)
@@ -229,7 +231,10 @@ class TrackerCore(wiring.Component):
             with m.Case(OUT_UPD):
                 wiring.connect(m, fft.o, up.i)
         m.d.comb += [fft.aux_addr.eq(pk.aux_addr), fft.aux_en.eq(pk.aux_en),
-                     pk.aux_data.eq(fft.aux_data)]
+                     pk.aux_data.eq(fft.aux_data),
+                     # the inverse transform (from the multiplier) feeds the
+                     # peak search, which is always ready, in column order
+                     fft.cols_out.eq(in_sel)]
 
         # coefficient store PL port: the multiplier reads Hc, the update unit owns the rest
         m.d.comb += [

@@ -144,14 +144,23 @@ class PeakPsr(wiring.Component):
     params : FixedParams
         ``psr_exclude`` must be at least 3: the sub-pixel step takes the
         peak's four neighbours from the exclusion square's reads.
+    order : str
+        The response's order on ``i``: ``"raster"``, or ``"columns"`` (the
+        2-D FFT's ``cols_out``: column by column, each column's rows in
+        bit-reversed order). In column order a sample equal to the maximum
+        so far wins when it comes earlier in raster order, so the peak is
+        the model's first maximum in raster order either way.
 
     Raises
     ------
     ValueError
-        If ``params.psr_exclude < 3``.
+        If ``params.psr_exclude < 3``, or ``order`` is neither.
     """
 
-    def __init__(self, params=None):
+    def __init__(self, params=None, *, order="raster"):
+        if order not in ("raster", "columns"):
+            raise ValueError(f"order={order!r} must be 'raster' or 'columns'")
+        self._order = order
         self.params = p = params or FixedParams()
         if p.psr_exclude < 3:
             raise ValueError(f"PeakPsr needs psr_exclude >= 3 (got {p.psr_exclude}): the "
@@ -192,11 +201,27 @@ class PeakPsr(wiring.Component):
         clock after it (1)."""
         return 2 * (1 + self.div.latency + 1)
 
+    @property
+    def order(self):
+        """The response order the unit takes (``"raster"`` or ``"columns"``)."""
+        return self._order
+
+    def _raster_index(self, k):
+        """The raster index (row, column bits) of the ``k``-th sample."""
+        p = self.params
+        lw, lh = ilog2(p.win_w), ilog2(p.win_h)
+        if self._order == "raster":
+            return k
+        pos, col = k[:lh], k[lh:]
+        return Cat(col, Cat(*[pos[lh - 1 - b] for b in range(lh)]))
+
     def _stream_pass(self, m, streaming):
         """Peak search and ``S1``, ``S2`` on the response stream."""
         fw = self.params.fft_width
         n = self.params.n_pixels
         k = Signal(range(n))
+        idx = Signal(range(n))      # the raster index of sample k
+        m.d.comb += idx.eq(self._raster_index(k))
         s = SimpleNamespace(best=Signal(signed(fw)), best_k=Signal(range(n)),
                             s1=Signal(signed(self._s1w)), s2=Signal(self._s2w),
                             sq_v=Signal(), sq_last=Signal())
@@ -211,12 +236,16 @@ class PeakPsr(wiring.Component):
             first = self.i.payload.first
             m.d.sync += [s.sq_v.eq(1), sq_first.eq(first), s.sq_last.eq(self.i.payload.last),
                          k.eq(Mux(self.i.payload.last, 0, k + 1))]
+            # the first sample is raster index 0 in either order
             with m.If(first):
                 m.d.sync += [s.best.eq(r), s.best_k.eq(0), s.s1.eq(r)]
             with m.Else():
                 m.d.sync += s.s1.eq(s.s1 + r)
-                with m.If(r > s.best):
-                    m.d.sync += [s.best.eq(r), s.best_k.eq(k)]
+                wins = r > s.best
+                if self._order == "columns":
+                    wins = wins | ((r == s.best) & (idx < s.best_k))
+                with m.If(wins):
+                    m.d.sync += [s.best.eq(r), s.best_k.eq(idx)]
         with m.If(s.sq_v):
             m.d.sync += s.s2.eq(Mux(sq_first, sq, s.s2 + sq))
         return s

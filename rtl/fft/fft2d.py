@@ -27,6 +27,15 @@ applies to the whole block. ``first``/``last`` are checked on the input
 An auxiliary read port (``aux_addr``/``aux_en``/``aux_data``, data one clock
 after the address) reads the memory while ``busy`` is low, e.g. to revisit
 the response around its peak.
+
+Column order (``cols_out``, taken with a block's first sample like
+``inverse``): the block's results leave as the COLS pass writes them, column
+by column, each column in the core's bit-reversed order (output ``k`` is the
+result at row ``bitrev(k mod H)``, column ``k div H``), and there is no OUT
+pass: ``W*H`` clocks earlier, and the memory holds the whole result for the
+auxiliary port when ``busy`` falls. The column core cannot wait, so the
+consumer must be ready on every such sample; one that is not sets
+``framing_error``.
 """
 
 from amaranth import Cat, Module, Mux, Signal
@@ -94,6 +103,7 @@ class FFT2D(wiring.Component):
             "overflow": Out(1),
             "framing_error": Out(1),
             "clear": In(1),
+            "cols_out": In(1),
         })
 
     @property
@@ -162,6 +172,7 @@ class FFT2D(wiring.Component):
         in_idx = Signal(range(n))          # next input sample of the current input block
         in_active = Signal()               # an input block has started
         in_inverse = Signal()
+        in_cols = Signal()                 # the input block's cols_out
         out_idx = Signal(range(n + 1))     # samples read by the OUT pass so far
         # where the main state machine (below) is
         idle = Signal()
@@ -206,7 +217,8 @@ class FFT2D(wiring.Component):
                 col_i.eq(Mux(col_i == W - 1, 0, col_i + 1)),
             ]
             with m.If(in_idx == 0):
-                m.d.sync += [in_inverse.eq(self.i.payload.inverse), in_active.eq(1)]
+                m.d.sync += [in_inverse.eq(self.i.payload.inverse), in_cols.eq(self.cols_out),
+                             in_active.eq(1)]
             with m.If(in_idx == n - 1):
                 m.d.sync += [in_active.eq(0), pending.eq(1)]
             m.d.comb += bad_frame.eq((self.i.payload.first != (in_idx == 0)) |
@@ -277,6 +289,7 @@ class FFT2D(wiring.Component):
         cf_row = Signal(range(H))
         cf_col = Signal(range(W))
         block_inverse = Signal()        # direction of the block in COLS/OUT
+        block_cols = Signal()           # ... and its results leave from COLS
 
         # FIFO to consumer: the column core (COLS) or the output stream (OUT)
         fr_re = rd_fifo.r_data[:w]
@@ -303,6 +316,19 @@ class FFT2D(wiring.Component):
                 self.o.payload.last.eq(fr_last),
                 rd_fifo.r_en.eq(self.o.ready),
             ]
+        with m.If(block_cols):
+            # column order: the column core's outputs as they are written
+            # (never during OUT: such a block has none)
+            m.d.comb += [
+                self.o.valid.eq(w_col),
+                self.o.payload.re.eq(col_data.re),
+                self.o.payload.im.eq(col_data.im),
+                self.o.payload.inverse.eq(block_inverse),
+                self.o.payload.first.eq(co_cnt == 0),
+                self.o.payload.last.eq(co_cnt == n - 1),
+            ]
+        dropped = Signal()
+        m.d.comb += dropped.eq(~out_reading & block_cols & w_col & ~self.o.ready)
         sent = Signal(range(n + 1))
         with m.If(out_reading & self.o.valid & self.o.ready):
             m.d.sync += sent.eq(sent + 1)
@@ -320,7 +346,8 @@ class FFT2D(wiring.Component):
             with m.State("ROWS"):
                 with m.If(rows_done):
                     m.d.sync += [rows_done.eq(0), pending.eq(0), cf_idx.eq(0),
-                                 cf_row.eq(0), cf_col.eq(0), block_inverse.eq(in_inverse)]
+                                 cf_row.eq(0), cf_col.eq(0), block_inverse.eq(in_inverse),
+                                 block_cols.eq(in_cols)]
                     m.next = "COLS"
             with m.State("COLS"):
                 with m.If((cf_idx != n) & space):
@@ -335,8 +362,13 @@ class FFT2D(wiring.Component):
                     m.next = "COL_DRAIN"
             with m.State("COL_DRAIN"):
                 with m.If(w_col & (co_cnt == n - 1)):
-                    m.d.sync += [out_idx.eq(0), sent.eq(0)]
-                    m.next = "OUT"
+                    m.d.sync += [out_idx.eq(0), sent.eq(0), block_cols.eq(0)]
+                    with m.If(~block_cols):
+                        m.next = "OUT"
+                    with m.Elif(in_active | pending | take):
+                        m.next = "ROWS"
+                    with m.Else():
+                        m.next = "IDLE"
             with m.State("OUT"):
                 with m.If((out_idx != n) & space):
                     m.d.comb += [rd_issue.eq(1), rd_addr.eq(out_idx[:lw + lh]),
@@ -360,7 +392,7 @@ class FFT2D(wiring.Component):
         with m.Else():
             with m.If(cr.overflow | cc.overflow):
                 m.d.sync += self.overflow.eq(1)
-            with m.If(bad_frame | cr.framing_error | cc.framing_error):
+            with m.If(bad_frame | dropped | cr.framing_error | cc.framing_error):
                 m.d.sync += self.framing_error.eq(1)
         m.d.comb += [cr.clear.eq(self.clear), cc.clear.eq(self.clear)]
         return m

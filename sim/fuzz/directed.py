@@ -175,16 +175,18 @@ def _commands_while_busy():
     # starts at about 3000 + 16 056 k. Frame 0 is of unknown size; frame 1
     # is captured (INIT_POS y = 80: top row 16) and its patch copied from
     # about clock 32 100 to 41 300; h_from_ps then waits, and its derive
-    # keeps the core busy to about 201 000; the first frame after it is
-    # tracked from about 224 800 for 60 000 clocks
+    # keeps the core busy to about 185 000; the first frame after it (frame
+    # 12, start of frame at about 195 700) is tracked from its big window's
+    # end, about 208 700, to about 238 500 (one pass, no update): the second
+    # read and start_at_init come in the middle of that
     ops = _at([(100, (Write, "INIT_POS", _pos(80, 80))),
                (100, (Write, "COMMAND", command_word(start_at_init=1, capture_patch=1))),
                (34_000, (Read, "STATUS")),
                (34_100, (Write, "COMMAND", command_word(h_from_ps=1))),
                (100_000, (Write, "CONTROL", _control(operate=1, track=1))),
-               (240_000, (Read, "STATUS")),
-               (240_010, (Write, "INIT_POS", _pos(30, 20))),
-               (240_020, (Write, "COMMAND", command_word(start_at_init=1)))])
+               (224_000, (Read, "STATUS")),
+               (224_010, (Write, "INIT_POS", _pos(30, 20))),
+               (224_020, (Write, "COMMAND", command_word(start_at_init=1)))])
 
     def expect(run):
         bad = []

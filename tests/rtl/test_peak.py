@@ -19,21 +19,33 @@ from rtl.seqdiv import SeqDivider
 FIELDS = ("peak", "px", "py", "dx", "dy", "psr", "sub_x", "sub_y")
 
 
-def run(p, maps):
+def stream_order(p, order):
+    """The raster indices of the samples in the order PeakPsr takes them:
+    raster, or column by column with each column's rows bit-reversed (the
+    2-D FFT's ``cols_out``)."""
+    n, h, w = p.n_pixels, p.win_h, p.win_w
+    if order == "raster":
+        return list(range(n))
+    lh = (h - 1).bit_length()
+    rev = [int(format(k, f"0{lh}b")[::-1], 2) for k in range(h)]
+    return [rev[k % h] * w + k // h for k in range(n)]
+
+
+def run(p, maps, order="raster"):
     """Each map through a fresh PeakPsr; returns one dict of the result ports
     a map, plus ``clocks`` (from the last sample's handshake to ``done``)."""
     results = []
     n = p.n_pixels
     for r in maps:
         m = Module()
-        m.submodules.dut = dut = PeakPsr(p)
+        m.submodules.dut = dut = PeakPsr(p, order=order)
         mem = Memory(shape=2 * p.fft_width, depth=n,
                      init=[int(v) & ((1 << p.fft_width) - 1) for v in r.reshape(-1)])
         m.submodules.mem = mem
         rp = mem.read_port()
         m.d.comb += [rp.addr.eq(dut.aux_addr), rp.en.eq(dut.aux_en), dut.aux_data.eq(rp.data)]
-        items = [{"re": int(r.flat[k]), "im": 7, "inverse": 1, "first": int(k == 0),
-                  "last": int(k == n - 1)} for k in range(n)]
+        items = [{"re": int(r.flat[a]), "im": 7, "inverse": 1, "first": int(k == 0),
+                  "last": int(k == n - 1)} for k, a in enumerate(stream_order(p, order))]
         got = {}
 
         async def bench(ctx, dut=dut, items=items, got=got):
@@ -62,9 +74,9 @@ def run(p, maps):
     return results
 
 
-def check(p, maps):
+def check(p, maps, order="raster"):
     """Run ``maps`` and compare every result port with the model."""
-    outs = run(p, maps)
+    outs = run(p, maps, order)
     for k, (r, got) in enumerate(zip(maps, outs)):
         want = outputs_model(r, p)
         assert {f: got[f] for f in FIELDS} == want, f"map {k}"
@@ -81,20 +93,28 @@ def maps_for(p, rng):
     noise = rng.integers(-2**18, 2**18, (h, w))
     tie = np.zeros((h, w), dtype=np.int64)
     tie[5, 3] = tie[2, 9] = 1000   # equal maxima: the earlier one wins
+    # equal maxima in one column: row 6 comes before row 1 in bit-reversed
+    # column order, row 1 first in raster order
+    tie_col = np.zeros((h, w), dtype=np.int64)
+    tie_col[6 % h, 4] = tie_col[1, 4] = tie_col[3, 7] = 900
     full = rng.integers(-2**31, 2**31, (h, w))
     flat = np.full((h, w), 5, dtype=np.int64)
     # a peak between pixels, across the wrap: x 0.3 right of column w-1, y 0.4 above row 0
     d2 = ((yy + 0.4 + h // 2) % h - h // 2) ** 2 + ((xx - w + 1 - 0.3 + w // 2) % w - w // 2) ** 2
     between = (np.exp(-d2 / 8.0) * 2 ** 24).astype(np.int64) + noise // 64
-    return [gauss + noise, tie, full, flat, -np.abs(noise) - 10, between]
+    return [gauss + noise, tie, tie_col, full, flat, -np.abs(noise) - 10, between]
 
 
+@pytest.mark.parametrize("order", ["raster", "columns"])
 @pytest.mark.parametrize("shape", [(16, 16), (8, 32)])
-def test_against_model(shape, rng):
+def test_against_model(shape, order, rng):
     h, w = shape
     p = FixedParams(win_w=w, win_h=h, psr_exclude=5)
     maps = maps_for(p, rng)
-    outs = check(p, maps)
+    outs = check(p, maps, order)
+    # the ties: the first maximum in raster order, whatever the order in
+    assert (outs[1]["py"], outs[1]["px"]) == (2, 9)
+    assert (outs[2]["py"], outs[2]["px"]) == (1, 4)
     # the model itself, spelled out for the first map (not only outputs_model)
     py, px, peak = peak_model(maps[0])
     dx, dy = displacement(px, py, p)
@@ -163,6 +183,11 @@ def test_neighbourhoods(frac, fft_width, shape, rng):
             assert all(g == x for g, x in zip(got, want) if x is not None), (py, px, got)
         maps.append(r)
     check(p, maps)
+
+
+def test_bad_order():
+    with pytest.raises(ValueError, match="order='zigzag' must be 'raster' or 'columns'"):
+        PeakPsr(FixedParams(win_w=8, win_h=8, psr_exclude=5), order="zigzag")
 
 
 def test_exclude_too_small():

@@ -91,3 +91,91 @@ def test_bad_parameters():
         FFT2D(48, 64)
     with pytest.raises(ValueError, match="h=2048"):
         FFT2D(64, 2048)
+
+
+def _bitrev(v, bits):
+    return int(format(v, f"0{bits}b")[::-1], 2) if bits else v
+
+
+def _run_cols(dut, blocks, cols, rng, idle=0.0, stall=0.0):
+    """Blocks through ``dut`` with ``cols_out`` set per block (taken with its
+    first sample); returns ``(outputs, clocks of the outputs, clocks of the
+    inputs, framing_error)``."""
+    from amaranth.sim import Simulator
+    items = [(it, c) for (re, im, inv), c in zip(blocks, cols) for it in block_items(re, im, inv)]
+    out, t_out, t_in, cyc, flags = [], [], [], [0], {}
+
+    async def clock(ctx):
+        while True:
+            await ctx.tick()
+            cyc[0] += 1
+
+    async def src(ctx):
+        for it, c in items:
+            while idle and rng.random() < idle:
+                ctx.set(dut.i.valid, 0)
+                await ctx.tick()
+            ctx.set(dut.i.valid, 1)
+            ctx.set(dut.i.payload, it)
+            ctx.set(dut.cols_out, c)
+            await ctx.tick().until(dut.i.ready)
+            t_in.append(cyc[0] - 1)
+        ctx.set(dut.i.valid, 0)
+
+    async def snk(ctx):
+        while len(out) < len(items) and cyc[0] < 100 * len(items):
+            rdy = not (stall and rng.random() < stall)
+            ctx.set(dut.o.ready, int(rdy))
+            _, _, v, p = await ctx.tick().sample(dut.o.valid, dut.o.payload)
+            if v and rdy:
+                out.append((p.re, p.im, p.first, p.last, p.inverse))
+                t_out.append(cyc[0] - 1)
+        flags["framing"] = ctx.get(dut.framing_error)
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_process(clock)
+    sim.add_testbench(src)
+    sim.add_testbench(snk)
+    sim.run()
+    return out, t_out, t_in, flags["framing"]
+
+
+@pytest.mark.parametrize("shape", [(8, 8), (16, 8)])
+def test_column_order_output(shape, rng):
+    """``cols_out`` blocks leave from the COLS pass in column order (rows
+    bit-reversed), bit-exact, and before a raster block's first output
+    would; raster blocks around them are unchanged."""
+    h, w = shape
+    n, lh = w * h, (h - 1).bit_length()
+    dut = FFT2D(w, h, width=18, twiddle_width=12)
+    blocks = rand_blocks(rng, h, w, 18, [False, True, False, True])
+    cols = [0, 1, 0, 1]
+    out, t_out, t_in, framing = _run_cols(dut, blocks, cols, rng, idle=0.2)
+    assert not framing
+    for b, ((re, im, inv), c) in enumerate(zip(blocks, cols)):
+        x, y, _ = dut.model(re, im, inverse=inv)
+        chunk = out[b * n:(b + 1) * n]
+        if c:
+            rows = [_bitrev(k % h, lh) for k in range(n)]
+            x, y = x[rows, [k // h for k in range(n)]], y[rows, [k // h for k in range(n)]]
+        np.testing.assert_array_equal([o[0] for o in chunk], x.reshape(-1))
+        np.testing.assert_array_equal([o[1] for o in chunk], y.reshape(-1))
+        assert [o[2] for o in chunk] == [int(k == 0) for k in range(n)]
+        assert [o[3] for o in chunk] == [int(k == n - 1) for k in range(n)]
+        assert all(o[4] == int(inv) for o in chunk)
+    # an isolated block: the last column-order result comes before the
+    # first raster one would
+    one = blocks[:1]
+    _, t_cols, t_in_c, _ = _run_cols(FFT2D(w, h, width=18, twiddle_width=12), one, [1], rng)
+    assert t_cols[-1] - t_in_c[0] < dut.latency
+    assert t_cols[1:] != [] and t_cols[-1] - t_cols[0] >= n - 1
+
+
+def test_column_order_needs_a_ready_consumer(rng):
+    """The column core cannot wait: a result the consumer refuses is
+    flagged (framing_error), never silently lost."""
+    dut = FFT2D(8, 8, width=16, twiddle_width=12)
+    blocks = rand_blocks(rng, 8, 8, 16, [True])
+    out, _, _, framing = _run_cols(dut, blocks, [1], rng, stall=0.3)
+    assert framing and len(out) < 64
