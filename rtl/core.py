@@ -490,8 +490,8 @@ class TrackerCore(wiring.Component):
 
     def _new_coordinate(self, m, name, c, k, prod):
         """The new full-resolution coordinate from ``prod = ((d << F) + sub)
-        * z``, the centre pass's peak in Q.(F + scale_frac) cells, from the cell of
-        ``c`` at step ``2^k``, before the frame clamp
+        * z``, the centre pass's peak in Q.(F + scale_frac) cells, from the
+        cell of ``c`` at step ``2^k``, before the frame clamp
         (:func:`rtl.scale_model.scaled_coordinate`)."""
         p = self.params
         f, zf = p.subpix_frac, p.scale_frac
@@ -586,11 +586,10 @@ class TrackerCore(wiring.Component):
                      & ((k < dmax) | (z_up <= one))),
         ]
         # the pass running (0 the current scale, 1 down, 2 up) and the winner
+        # so far (its peak and PSR are the centre's when the position is
+        # taken, right after the centre pass)
         idx = Signal(2, name="sc_idx")
-        best = {"dx": Signal.like(pk.dx, name="best_dx"), "dy": Signal.like(pk.dy, name="best_dy"),
-                "sx": Signal.like(pk.sub_x, name="best_sx"),
-                "sy": Signal.like(pk.sub_y, name="best_sy"),
-                "peak": Signal.like(pk.peak, name="best_peak"),
+        best = {"peak": Signal.like(pk.peak, name="best_peak"),
                 "psr": Signal.like(pk.psr, name="best_psr"),
                 "z": Signal(zw, name="best_z"), "idx": Signal(2, name="best_idx")}
         r["best"] = best
@@ -612,9 +611,7 @@ class TrackerCore(wiring.Component):
         r["mul_x"], r["mul_y"] = mx, my
         with m.If(r["pass_done"]):
             with m.If(win):
-                m.d.sync += [best["dx"].eq(pk.dx), best["dy"].eq(pk.dy), best["sx"].eq(pk.sub_x),
-                             best["sy"].eq(pk.sub_y), best["peak"].eq(pk.peak),
-                             best["psr"].eq(pk.psr), best["z"].eq(r["pass_z"]),
+                m.d.sync += [best["peak"].eq(pk.peak), best["psr"].eq(pk.psr), best["z"].eq(r["pass_z"]),
                              best["idx"].eq(idx),
                              bar.eq(Mux(idx == 0, pk.psr + margin, pk.psr))]
             with m.If(r["next_valid"]):

@@ -31,9 +31,10 @@ tracking pass at ``z``, then at ``z_dn = z - (z*s >> STEP_FRAC)`` and
 ``z_up = z + (z*s >> STEP_FRAC)`` (each only if allowed, :func:`allowed`). A
 candidate wins over the centre only with ``PSR > PSR_centre + margin``,
 the second over the first with a larger PSR (PSR, not the peak, picks the
-scale: by peak the box drifts to larger scales). The winner's peak moves the
-position (:func:`scaled_coordinate`). Unless the frame coasts, the scale
-becomes the winner's, the net step count ``n`` moves by one and the box size
+scale: by peak the box drifts to larger scales). The centre pass's peak
+moves the position (:func:`scaled_coordinate` at ``z``), so the position is
+known before the candidates run; the winner chooses only the scale. Unless
+the frame coasts (by the centre's PSR), the scale becomes the winner's, the net step count ``n`` moves by one and the box size
 (``SIZE``, Q.size_frac pixels) is scaled with the same rule; the update reads
 its window at the new scale. Runaway growth is bounded by ``|n| <=
 SCALE.limit`` and by the step range.

@@ -156,6 +156,12 @@ class FixedTracker:
         Run the FFTs, F*Hc, the update and the division in the compiled
         kernel (``sim.kernel``): None uses it if it builds, True requires it
         (RuntimeError if it does not), False keeps the numpy models.
+    position_pass : str
+        ``"centre"`` (the PL): the pass at the current scale moves the
+        window and the scale candidates only choose the scale;
+        ``"winner"``: a what-if in which the scale search's winning pass
+        moves it (the PL's rule before the position was published after one
+        pass; eval row ``mosse4k-hw-winner``).
 
     Attributes
     ----------
