@@ -5,11 +5,12 @@
 (``rtl.spec.params.grey_format``: ``min(255, (... + 128) >> 8)`` for 8-bit
 grey, ``min(1023, (... + 32) >> 6)`` for 10-bit). Two pipeline stages,
 both advancing only when ``en`` is high so that the converter can sit inside
-a stalling pipeline: the products are registered (a DSP48E2 or LUT multiplier
-with its output register), then the sum, rounding and saturation.
+a stalling pipeline: the products are registered (two lanes' products of a
+weight in one DSP48E2 with its output register), then the sum, rounding and
+saturation.
 """
 
-from amaranth import Cat, Module, Mux, Signal
+from amaranth import Cat, Const, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -72,19 +73,30 @@ class GreyLanes(wiring.Component):
         fmt = self._fmt
         # a product of a channel and a weight; the grey's LSB is 2**shift of it
         pw = CHANNEL_BITS + GREY_WEIGHT_BITS
-        outs = []
+        chans = []
         for p in range(self._lanes):
             px = self.rgb[24 * p:24 * p + 24]
-            g, b, r = px[0:8], px[8:16], px[16:24]
-            prods = []
-            for name, ch, wt in (("r", r, self.wr), ("g", g, self.wg), ("b", b, self.wb)):
-                pr = Signal(pw, name=f"p{p}_{name}")
+            chans.append({"g": px[0:8], "b": px[8:16], "r": px[16:24]})
+        # Two lanes share one multiplier a weight: (c0 + c1 * 2**pw) * w holds
+        # c0 * w in its low pw bits and c1 * w above them (c0 * w < 2**pw:
+        # no carry crosses), one DSP48E2 (24 x 8 bits) for two products.
+        prods = [[None] * 3 for _ in range(self._lanes)]
+        for p0 in range(0, self._lanes, 2):
+            pair = p0 + 1 < self._lanes
+            for c, (name, wt) in enumerate((("r", self.wr), ("g", self.wg), ("b", self.wb))):
+                a = Cat(chans[p0][name], Const(0, pw - CHANNEL_BITS), chans[p0 + 1][name]) \
+                    if pair else chans[p0][name]
+                pr = Signal(2 * pw if pair else pw, name=f"p{p0}_{name}")
                 with m.If(self.en):
-                    m.d.sync += pr.eq(ch * wt)
-                prods.append(pr)
+                    m.d.sync += pr.eq(a * wt)
+                prods[p0][c] = pr[:pw]
+                if pair:
+                    prods[p0 + 1][c] = pr[pw:]
+        outs = []
+        for p in range(self._lanes):
             # 3 * 255 * 255 + half < 2**18: two bits above a product
             s = Signal(pw + 2, name=f"sum{p}")
-            m.d.comb += s.eq(prods[0] + prods[1] + prods[2] + fmt.half)
+            m.d.comb += s.eq(prods[p][0] + prods[p][1] + prods[p][2] + fmt.half)
             y = Signal(fmt.bits, name=f"grey{p}")
             # above 2**pw the shifted sum exceeds the grey maximum: saturate
             with m.If(self.en):

@@ -11,10 +11,11 @@ from rtl.stream.grey import GreyLanes
 from rtl.stream.grey_model import grey_model
 
 
-def run(words, weights, ens, grey_bits=8):
-    """Feed one 96-bit word a clock with enable pattern ``ens``; returns the
-    grey words seen after each enabled clock, aligned to ``latency``."""
-    dut = GreyLanes(4, grey_bits)
+def run(words, weights, ens, grey_bits=8, lanes=4):
+    """Feed one ``24 * lanes``-bit word a clock with enable pattern ``ens``;
+    returns the grey words seen after each enabled clock, aligned to
+    ``latency``."""
+    dut = GreyLanes(lanes, grey_bits)
     outs = []
 
     async def bench(ctx):
@@ -64,6 +65,24 @@ def test_random_pixels_and_weights_with_enable_gaps(grey_bits, rng):
     assert {0, mask} <= seen
     if grey_bits > 8:
         assert any(v % 4 for v in seen)
+
+
+@pytest.mark.parametrize("lanes", [1, 3, 5])
+def test_odd_lane_counts(lanes, rng):
+    """Lanes share a multiplier in pairs; an odd count leaves the last one
+    its own, and every lane is still bit-exact."""
+    n = 60
+    rgb = rng.integers(0, 256, (n, lanes, 3), dtype=np.uint8)
+    rgb[:2] = 255
+    weights = [tuple(int(v) for v in rng.integers(0, 256, 3)) for _ in range(n)]
+    # UG934: G in [7:0], B in [15:8], R in [23:16] of each pixel
+    words = [sum((int(g) | int(b) << 8 | int(r) << 16) << (24 * p)
+                 for p, (r, g, b) in enumerate(rgb[k])) for k in range(n)]
+    outs = run(words, weights, [1] * (n + 4), 10, lanes)
+    lat = GreyLanes().latency
+    for k in range(n):
+        got = [(outs[k + lat - 1] >> (10 * p)) & 1023 for p in range(lanes)]
+        assert got == [int(v) for v in grey_model(rgb[k], weights[k], 10)], f"word {k}"
 
 
 def test_weights_are_sampled_with_the_pixel():
