@@ -394,11 +394,11 @@ class FixedTracker:
 
     def _scale_passes(self, frame, cx, cy):
         """The tracking passes of a frame: at ``z``, then (with SCALE.step)
-        at ``z_dn`` and ``z_up`` where allowed; ``(centre pass, winner, its
-        z, direction)`` (:mod:`rtl.scale_model`). The centre pass moves the
-        position and the winner only chooses the scale; with
-        ``position_pass="winner"`` (not the PL) the winner's pass is returned
-        first and moves the window, the position the PL had before."""
+        at ``z_dn`` and ``z_up`` where allowed; ``(the pass that moves the
+        window, its z, winner, the winner's z, direction)``
+        (:mod:`rtl.scale_model`). The centre pass moves the window and the
+        winner only chooses the scale; with ``position_pass="winner"`` (not
+        the PL) the winner's pass moves it, the rule the PL had before."""
         p, k = self.params, self.decim
         passes, zs = [self._track_at(frame, cx, cy, self.z), None, None], [self.z, None, None]
         if self.scale_step:
@@ -406,8 +406,8 @@ class FixedTracker:
                 if sm.allowed(d, zc, self.n, k, self.scale_limit, p):
                     passes[i], zs[i] = self._track_at(frame, cx, cy, zc), zc
         won = sm.choose([q[2] if q else None for q in passes], self.scale_margin_q)
-        first = passes[won] if self.position_pass == "winner" else passes[0]
-        return first, won, zs[won], (0, -1, 1)[won]
+        moves = won if self.position_pass == "winner" else 0
+        return passes[moves], zs[moves], won, zs[won], (0, -1, 1)[won]
 
     def step(self, frame):
         """Process one frame; returns a :class:`StepResult`."""
@@ -419,7 +419,7 @@ class FixedTracker:
         # the PL clamps to the last complete frame's size (this one's is not known yet)
         kw, kh = self.frame_size or (fw, fh)
         cx, cy = self.pos
-        (r, peak, psr, dx, dy, sx, sy), won, zw, dirn = self._scale_passes(frame, cx, cy)
+        (r, peak, psr, dx, dy, sx, sy), zp, won, zw, dirn = self._scale_passes(frame, cx, cy)
         k, f = self.decim, p.subpix_frac
         coasting = self.coast_threshold_q != 0 and psr < self.coast_threshold_q
         x0, y0 = cx, cy
@@ -428,7 +428,6 @@ class FixedTracker:
             cx, cy = clamp_position(coast_coordinate(cx, vx, f), coast_coordinate(cy, vy, f),
                                     kw, kh)
         elif self.track:
-            zp = zw if self.position_pass == "winner" else self.z
             cx, cy = clamp_position(sm.scaled_coordinate(cx, k, dx, sx, zp, p),
                                     sm.scaled_coordinate(cy, k, dy, sy, zp, p), kw, kh)
             self.velocity = tuple(

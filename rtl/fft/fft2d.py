@@ -328,7 +328,7 @@ class FFT2D(wiring.Component):
                 self.o.payload.last.eq(co_cnt == n - 1),
             ]
         dropped = Signal()
-        m.d.comb += dropped.eq(~out_reading & block_cols & w_col & ~self.o.ready)
+        m.d.comb += dropped.eq(block_cols & w_col & ~self.o.ready)
         sent = Signal(range(n + 1))
         with m.If(out_reading & self.o.valid & self.o.ready):
             m.d.sync += sent.eq(sent + 1)

@@ -15,7 +15,8 @@ from rtl.spec.regmap import by_name
 from sw_ps import regs
 
 __all__ = ["BOX_THICKNESS", "BOX_RGB", "box_for", "h_mismatches", "step_matches",
-           "step_record", "tracker_settings", "drawn_position", "drawn_size", "video_error", "position_latency",
+           "step_record", "tracker_settings", "drawn_position", "drawn_size", "log_drawn",
+           "video_error", "position_latency",
            "latency_summary"]
 
 #: Box line thickness the PS sets (pixels).
@@ -102,6 +103,18 @@ def drawn_size(res):
     """The part set at its ``frame_done`` interrupt: SIZE, as drawn."""
     w, h = map(drawn_side, res.size)
     return {2: w, 3: h}
+
+
+def log_drawn(irq_log, res, t_pos, t_done):
+    """Append a frame's result ``res`` to a bench's ``irq_log`` (read by
+    :func:`box_for`): its position at ``t_pos``, the cycle of its
+    ``position`` interrupt, and its SIZE at ``t_done``, that of its
+    ``frame_done``. A bench sees no new rise of the interrupt line when
+    ``frame_done`` is already pending as the position cause is cleared;
+    its ``t_done`` is then an older rise, and the SIZE cannot have changed
+    before the position, so it is logged at ``t_pos`` at the earliest."""
+    irq_log.append((t_pos, drawn_position(res)))
+    irq_log.append((max(t_done, t_pos), drawn_size(res)))
 
 
 def video_error(tb, frames, k, init_box, out):

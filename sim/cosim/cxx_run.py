@@ -23,7 +23,7 @@ import numpy as np
 from rtl.spec import layout
 from rtl.spec.params import FixedParams
 from rtl.scale_model import reported_size
-from sim.cosim.checks import (BOX_THICKNESS, drawn_position, drawn_size, h_mismatches,
+from sim.cosim.checks import (BOX_THICKNESS, log_drawn, h_mismatches,
                               latency_summary, position_latency, step_record, tracker_settings,
                               video_error)
 from sim.cosim.cxx_sim import TIMEOUT, CxxSim
@@ -154,9 +154,8 @@ class CxxBench:
         returns the cycle of its position interrupt."""
         res = self.runner.run(driver.read_position())
         t_pos = self.runner.t_irq
-        self.irq_log.append((t_pos, drawn_position(res)))
         self.runner.run(driver.read_done(res))
-        self.irq_log.append((max(self.runner.t_irq, t_pos), drawn_size(res)))
+        log_drawn(self.irq_log, res, t_pos, self.runner.t_irq)
         self._collect()
         return res, t_pos
 

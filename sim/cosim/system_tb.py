@@ -35,7 +35,7 @@ from cocotb.triggers import ClockCycles, Event, FallingEdge, First, RisingEdge, 
 from rtl.flow.simulators import cocotb_params
 from rtl.spec import layout, timing
 from rtl.spec.params import FixedParams
-from sim.cosim.checks import (BOX_THICKNESS, drawn_position, drawn_size, latency_summary,
+from sim.cosim.checks import (BOX_THICKNESS, log_drawn, latency_summary,
                               position_latency, step_record, video_error)
 from sim.cosim.checks import h_mismatches as _h_mismatches
 from sim.cosim.ps_runner import CocotbRunner
@@ -147,9 +147,8 @@ class SystemTB:
         returns the cycle of its position interrupt."""
         res = await self.runner.run(driver.read_position())
         t_pos = self.t_irq
-        self.irq_log.append((t_pos, drawn_position(res)))
         await self.runner.run(driver.read_done(res))
-        self.irq_log.append((max(self.t_irq, t_pos), drawn_size(res)))
+        log_drawn(self.irq_log, res, t_pos, self.t_irq)
         return res, t_pos
 
 
